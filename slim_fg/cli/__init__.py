@@ -1,0 +1,1 @@
+"""Command-line interface: thin argparse wrappers over the library (``slim-fg ...``)."""

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Set up (tools/setup.sh), then lint (ruff), type-check (mypy) and run the test suite (pytest).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash tools/setup.sh
+export MPLBACKEND=Agg
+.venv/bin/ruff check slim_fg tests tools
+.venv/bin/mypy
+.venv/bin/python -m pytest -n 2 --timeout 600 "$@"
