@@ -1,0 +1,449 @@
+"""Vectorised loopy belief propagation (sum-product) on a :class:`CompiledFactorGraph`.
+
+Input: a compiled discrete factor graph and a :class:`BPConfig`.
+Output: :class:`BPResult` with one marginal per variable, the number of iterations, the final
+largest belief change and a converged flag.
+
+Algorithm (see ``docs/bp_engine.md``)
+-------------------------------------
+All factor->variable messages live in one flat array ``msg`` of log-messages, one entry per
+(edge, state), laid out group by group and, inside a group, position by position as ``(F, card)``
+blocks. A variable's log-belief is the scatter-sum of its incoming log-messages
+(``np.bincount``); the variable->factor message is that sum minus the message on the same edge
+(a gather), shifted by its maximum and exponentiated. A factor->variable message contracts the
+factor table with the outer product of the other positions' variable->factor messages: one
+``(F, P) @ (P, card)`` matmul per position when the group shares one table, a batched matmul when
+it has one table per factor. New messages are normalised to sum 1 (``log_domain=False``) or
+computed by log-sum-exp from log-potentials (``log_domain=True``).
+
+Schedules
+---------
+``parallel``   flooding: every message is recomputed from the previous iteration's messages, then
+               all are replaced. With ``damping=0.5, tol=1e-9`` this is libDAI's
+               ``BP[updates=PARALL,damping=0.5,tol=1e-9]`` step for step (same start, same geometric
+               damping, same stopping rule), so it reaches the same fixed point.
+``sequential`` factor-by-factor Gauss-Seidel in a fixed order: factors are greedily coloured so
+               that factors of one colour share no variable; the colours are swept in order and
+               all factors of one colour are updated at once, which is exactly equivalent to
+               updating them one by one. Unary factors (whose messages do not depend on anything)
+               come first. Undamped; converges in few sweeps.
+
+Damping is geometric, as in libDAI: ``msg <- old**d * new**(1 - d)``, i.e. ``d*old + (1-d)*new`` on
+log-messages. Stopping rule, as in libDAI: after each iteration (one flood or one sweep) the
+largest L-infinity change of any variable belief or factor belief is compared with ``tol``; the
+run stops when it is ``<= tol``. Factor beliefs are only computed when the variable beliefs have
+already met ``tol`` (otherwise the maximum exceeds ``tol`` anyway), so the criterion is exact but
+cheap.
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.errors import ConvergenceWarning, FactorGraphError
+from slim_fg.relation_graph.compiled import CompiledFactorGraph, FactorGroup
+
+__all__ = ["PARITY_CONFIG", "BPConfig", "BPResult", "run_loopy_bp"]
+
+_LOG = logging.getLogger(__name__)
+
+#: Floor for log-messages and log-potentials. exp(-1000) is 0 in float64, and adding or removing
+#: a few such terms keeps every finite log-message exact to ~1e-12, whereas -inf would turn the
+#: "sum of all incoming messages minus this one" trick into inf - inf = nan.
+LOG_FLOOR = -1000.0
+
+#: Smallest normaliser accepted before dividing (guards all-zero messages in contradictory graphs).
+_TINY = 1e-300
+
+Schedule = Literal["parallel", "sequential"]
+
+
+@dataclass(frozen=True)
+class BPConfig:
+    """Settings of :func:`run_loopy_bp`.
+
+    Parameters
+    ----------
+    schedule : {'parallel', 'sequential'}
+        Flooding updates, or Gauss-Seidel sweeps over colour classes of factors (see module doc).
+    damping : float in [0, 1)
+        Geometric damping weight of the old message: ``old**d * new**(1-d)``.
+    tol : float > 0
+        Stop when the largest change of any variable or factor belief (L-infinity, libDAI's rule)
+        is ``<= tol``.
+    max_iter : int >= 1
+        Maximum number of iterations (floods or sweeps).
+    log_domain : bool
+        Contract log-potentials with log-sum-exp instead of linear tables with matmuls. Slower;
+        use for tables whose entries span more than ~1e300.
+    warn : bool
+        Emit :class:`~slim_fg.errors.ConvergenceWarning` when ``max_iter`` is reached.
+    """
+
+    schedule: Schedule = "sequential"
+    damping: float = 0.0
+    tol: float = 1e-9
+    max_iter: int = 1000
+    log_domain: bool = False
+    warn: bool = True
+
+    def __post_init__(self) -> None:
+        if self.schedule not in ("parallel", "sequential"):
+            raise ValueError(
+                f"BPConfig.schedule must be 'parallel' or 'sequential', got {self.schedule!r}"
+            )
+        if not (0.0 <= float(self.damping) < 1.0):
+            raise ValueError(f"BPConfig.damping must be in [0, 1), got {self.damping!r}")
+        if not (float(self.tol) > 0.0):
+            raise ValueError(f"BPConfig.tol must be > 0, got {self.tol!r}")
+        if int(self.max_iter) < 1 or int(self.max_iter) != self.max_iter:
+            raise ValueError(f"BPConfig.max_iter must be an integer >= 1, got {self.max_iter!r}")
+
+
+#: libDAI's ``BP[updates=PARALL,damping=0.5,tol=1e-9,maxiter=1000]``: the parity reference.
+PARITY_CONFIG = BPConfig(schedule="parallel", damping=0.5, tol=1e-9, max_iter=1000)
+
+
+@dataclass(frozen=True)
+class BPResult:
+    """Outcome of :func:`run_loopy_bp`.
+
+    Attributes
+    ----------
+    marginals : tuple of ndarray
+        ``marginals[i]`` has shape ``(cardinalities[i],)``, sums to 1.
+    iterations : int
+        Iterations (floods or sweeps) performed.
+    max_change : float
+        Largest belief change in the last iteration (libDAI's ``maxdiff``). When the run stopped at
+        ``max_iter`` this includes factor beliefs too.
+    converged : bool
+        ``max_change <= tol``.
+    config : BPConfig
+        The settings used.
+    n_colours : int
+        Colour classes per sweep (sequential schedule; 1 for parallel).
+    """
+
+    marginals: tuple[NDArray[np.float64], ...]
+    iterations: int
+    max_change: float
+    converged: bool
+    config: BPConfig
+    n_colours: int = 1
+    change_history: tuple[float, ...] = field(default=(), repr=False)
+
+    def stacked(self) -> NDArray[np.float64]:
+        """Marginals as one ``(V, k)`` array; all variables must have ``k`` states."""
+        cards = {m.shape[0] for m in self.marginals}
+        if len(cards) > 1:
+            raise ValueError(f"variables have different cardinalities {sorted(cards)}; use .marginals")
+        if not self.marginals:
+            return np.zeros((0, 0))
+        return np.stack(self.marginals)
+
+
+# ------------------------------------------------------------------------------- engine blocks
+@dataclass
+class _Block:
+    """Precomputed arrays for updating some factors of one group."""
+
+    arity: int
+    shape: tuple[int, ...]
+    n: int
+    # contraction matrices per position: shared (P, s_k) or per-factor (n, s_k, P); log variants
+    mats: list[NDArray[np.float64]]
+    shared: bool
+    const_log: NDArray[np.float64] | None  # unary groups: normalised log table (n, s)
+    state_idx: list[NDArray[np.int64]]  # per position (n, s_k) into flat variable-state vector
+    msg_idx: list[NDArray[np.int64] | slice]  # per position: where the block lives in msg
+    table_flat: NDArray[np.float64]  # (1 or n, prod(shape)) for factor beliefs
+
+
+def _make_block(
+    g: FactorGroup, sel: NDArray[np.int64] | None, offsets: NDArray[np.int64],
+    msg_base: list[int], log_domain: bool,
+) -> _Block:
+    tables = g.tables if (g.tables.shape[0] == 1 or sel is None) else g.tables[sel]
+    scopes = g.scopes if sel is None else g.scopes[sel]
+    n = scopes.shape[0]
+    shape = g.shape
+    arity = g.arity
+    shared = g.tables.shape[0] == 1
+    state_idx = [offsets[scopes[:, k]][:, None] + np.arange(shape[k]) for k in range(arity)]
+    msg_idx: list[NDArray[np.int64] | slice] = []
+    for k in range(arity):
+        if sel is None:
+            msg_idx.append(slice(msg_base[k], msg_base[k] + n * shape[k]))
+        else:
+            msg_idx.append(msg_base[k] + sel[:, None] * shape[k] + np.arange(shape[k]))
+    const_log = None
+    mats: list[NDArray[np.float64]] = []
+    if arity == 1:
+        t = tables.reshape(tables.shape[0], shape[0])
+        t = t / t.sum(1, keepdims=True)
+        with np.errstate(divide="ignore"):
+            const_log = np.maximum(np.log(t), LOG_FLOOR)
+        if const_log.shape[0] != n:
+            const_log = np.broadcast_to(const_log, (n, shape[0])).copy()
+    else:
+        src = tables
+        if log_domain:
+            with np.errstate(divide="ignore"):
+                src = np.maximum(np.log(tables), LOG_FLOOR)
+        for k in range(arity):
+            m = np.moveaxis(src, 1 + k, 1).reshape(src.shape[0], shape[k], -1)
+            mats.append(np.ascontiguousarray(m[0].T if shared and not log_domain else
+                                             (m[0] if shared else m)))
+    return _Block(arity, shape, n, mats, shared, const_log, state_idx, msg_idx,
+                  tables.reshape(tables.shape[0], -1))
+
+
+def _outer(vecs: list[NDArray[np.float64]], log: bool) -> NDArray[np.float64]:
+    """Row-wise outer product (or outer sum for log) of (n, s_j) arrays -> (n, prod s_j)."""
+    out = vecs[0]
+    for v in vecs[1:]:
+        if log:
+            out = (out[:, :, None] + v[:, None, :]).reshape(out.shape[0], -1)
+        else:
+            out = (out[:, :, None] * v[:, None, :]).reshape(out.shape[0], -1)
+    return out
+
+
+def _new_messages(
+    b: _Block, excl: list[NDArray[np.float64]], log_domain: bool
+) -> list[NDArray[np.float64]]:
+    """Normalised log factor->variable messages for each position of block ``b``.
+
+    ``excl[k]`` (n, s_k) are the unnormalised log variable->factor messages.
+    """
+    if b.const_log is not None:
+        return [b.const_log]
+    lq = [e - e.max(1, keepdims=True) for e in excl]
+    out = []
+    if log_domain:
+        for k in range(b.arity):
+            lo = _outer([lq[j] for j in range(b.arity) if j != k], log=True)  # (n, P)
+            z = b.mats[k][None] + lo[:, None, :] if b.shared else b.mats[k] + lo[:, None, :]
+            zmax = z.max(2, keepdims=True)
+            lm = np.log(np.exp(z - zmax).sum(2)) + zmax[:, :, 0]
+            lm = lm - lm.max(1, keepdims=True)
+            lm = lm - np.log(np.exp(lm).sum(1, keepdims=True))
+            out.append(np.maximum(lm, LOG_FLOOR))
+        return out
+    q = [np.exp(x) for x in lq]
+    for k in range(b.arity):
+        o = _outer([q[j] for j in range(b.arity) if j != k], log=False)  # (n, P)
+        m = o @ b.mats[k] if b.shared else np.matmul(b.mats[k], o[:, :, None])[:, :, 0]
+        s = m.sum(1, keepdims=True)
+        with np.errstate(divide="ignore"):
+            out.append(np.maximum(np.log(m / np.maximum(s, _TINY)), LOG_FLOOR))
+    return out
+
+
+def _factor_beliefs(b: _Block, excl: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Normalised factor beliefs (n, prod(shape)) of block ``b`` from log var->factor messages."""
+    q = [np.exp(e - e.max(1, keepdims=True)) for e in excl]
+    full = _outer(q, log=False) * b.table_flat
+    return full / np.maximum(full.sum(1, keepdims=True), _TINY)
+
+
+class _Engine:
+    """Flat message arrays and precomputed index arrays for one graph and config."""
+
+    def __init__(self, graph: CompiledFactorGraph, config: BPConfig) -> None:
+        self.graph = graph
+        self.config = config
+        cards = graph.cardinalities
+        self.offsets = graph.state_offsets
+        self.n_states = int(self.offsets[-1])
+        self.uniform_card = int(cards[0]) if cards.size and (cards == cards[0]).all() else 0
+        # flat message layout: group by group, position by position
+        self.group_bases: list[list[int]] = []
+        pos = 0
+        for g in graph.groups:
+            bases = []
+            for k in range(g.arity):
+                bases.append(pos)
+                pos += g.n_factors * g.shape[k]
+            self.group_bases.append(bases)
+        self.n_msg = pos
+        self.full_blocks = [
+            _make_block(g, None, self.offsets, self.group_bases[gi], config.log_domain)
+            for gi, g in enumerate(graph.groups)
+        ]
+        esv = [b.state_idx[k].reshape(-1) for b in self.full_blocks for k in range(b.arity)]
+        self.edge_state = np.concatenate(esv) if esv else np.zeros(0, dtype=np.int64)
+        self.classes: list[list[_Block]] = []
+        self.unary_first = any(g.arity == 1 for g in graph.groups)
+        if config.schedule == "sequential":
+            self.classes = self._colour_classes()
+
+    # ------------------------------------------------------------------------ colouring
+    def _colour_classes(self) -> list[list[_Block]]:
+        """Greedy colouring of non-unary factors (no shared variable inside a colour)."""
+        g_all = self.graph.groups
+        unary = [(gi, None) for gi, g in enumerate(g_all) if g.arity == 1]
+        rest = [gi for gi, g in enumerate(g_all) if g.arity > 1]
+        classes: list[list[_Block]] = []
+        if unary:
+            classes.append([
+                _make_block(g_all[gi], None, self.offsets, self.group_bases[gi],
+                            self.config.log_domain) for gi, _ in unary
+            ])
+        if not rest:
+            return classes
+        # factors in global order
+        gid = np.concatenate([np.full(g_all[gi].n_factors, gi) for gi in rest])
+        fid = np.concatenate([np.arange(g_all[gi].n_factors) for gi in rest])
+        order = np.argsort(np.concatenate([g_all[gi].factor_ids for gi in rest]), kind="stable")
+        masks = [0] * self.graph.n_variables
+        colour = np.empty(order.shape[0], dtype=np.int64)
+        scopes_list = [g_all[gi].scopes.tolist() for gi in range(len(g_all))]
+        for r in order.tolist():  # compile-time loop over factors (not in the iteration)
+            sc = scopes_list[gid[r]][fid[r]]
+            used = 0
+            for v in sc:
+                used |= masks[v]
+            c = (~used & (used + 1)).bit_length() - 1
+            bit = 1 << c
+            for v in sc:
+                masks[v] |= bit
+            colour[r] = c
+        for c in range(int(colour.max()) + 1):
+            members = np.flatnonzero(colour == c)
+            blocks = []
+            for gi in rest:
+                sel = fid[members[gid[members] == gi]]
+                if sel.size:
+                    blocks.append(_make_block(g_all[gi], np.sort(sel), self.offsets,
+                                              self.group_bases[gi], self.config.log_domain))
+            classes.append(blocks)
+        return classes
+
+    # ------------------------------------------------------------------------ helpers
+    def var_sums(self, msg: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.bincount(self.edge_state, weights=msg, minlength=self.n_states).astype(np.float64)
+
+    def var_beliefs(self, svec: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Flat normalised variable beliefs from log sums (n_states,)."""
+        if self.uniform_card:
+            s = svec.reshape(-1, self.uniform_card)
+            e = np.exp(s - s.max(1, keepdims=True))
+            return (e / e.sum(1, keepdims=True)).reshape(-1)
+        starts = self.offsets[:-1]
+        cards = self.graph.cardinalities
+        mx = np.repeat(np.maximum.reduceat(svec, starts), cards)
+        e = np.exp(svec - mx)
+        return e / np.repeat(np.add.reduceat(e, starts), cards)
+
+    def split(self, excl: NDArray[np.float64], b: _Block) -> list[NDArray[np.float64]]:
+        return [excl[b.msg_idx[k]].reshape(b.n, b.shape[k]) for k in range(b.arity)]
+
+    def all_factor_beliefs(self, excl: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        return [_factor_beliefs(b, self.split(excl, b)) for b in self.full_blocks]
+
+
+def _max_factor_change(a: list[NDArray[np.float64]], b: list[NDArray[np.float64]]) -> float:
+    return max((float(np.abs(x - y).max()) for x, y in zip(a, b) if x.size), default=0.0)
+
+
+def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> BPResult:
+    """Sum-product loopy BP; see the module docstring for schedules and the stopping rule.
+
+    Parameters
+    ----------
+    graph : CompiledFactorGraph
+        The model.
+    config : BPConfig, optional
+        Settings; default ``BPConfig()`` (sequential, undamped, tol 1e-9, 1000 sweeps).
+
+    Returns
+    -------
+    BPResult
+        Marginals (one ``(card_i,)`` array per variable), iterations, final change, converged.
+
+    Warns
+    -----
+    ConvergenceWarning
+        If ``max_iter`` iterations did not bring the change to ``tol`` (and ``config.warn``).
+    """
+    if config is None:
+        config = BPConfig()
+    if not isinstance(graph, CompiledFactorGraph):
+        raise FactorGraphError(
+            f"run_loopy_bp needs a CompiledFactorGraph, got {type(graph).__name__}; use "
+            "CompiledFactorGraph.from_pgmpy(model) for a pgmpy FactorGraph"
+        )
+    eng = _Engine(graph, config)
+    d = float(config.damping)
+    msg = np.zeros(eng.n_msg)  # uniform start (log 1)
+    svec = np.zeros(eng.n_states)
+    excl = np.zeros(eng.n_msg)
+    beliefs = eng.var_beliefs(svec)
+    fb_prev: list[NDArray[np.float64]] | None = None
+    excl_prev = excl
+    history: list[float] = []
+    change = np.inf
+    it = 0
+    while it < config.max_iter:
+        it += 1
+        if config.schedule == "parallel":
+            new = np.empty_like(msg)
+            for b in eng.full_blocks:
+                for k, m in enumerate(_new_messages(b, eng.split(excl, b), config.log_domain)):
+                    new[b.msg_idx[k]] = m.reshape(-1)
+            msg = new if d == 0.0 else d * msg + (1.0 - d) * new
+            svec = eng.var_sums(msg)
+        else:
+            for ci, blocks in enumerate(eng.classes):
+                for b in blocks:
+                    ex = [svec[b.state_idx[k]] - msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
+                          for k in range(b.arity)]
+                    for k, m in enumerate(_new_messages(b, ex, config.log_domain)):
+                        old = msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
+                        upd = m if d == 0.0 else d * old + (1.0 - d) * m
+                        msg[b.msg_idx[k]] = upd.reshape(-1) if isinstance(b.msg_idx[k], slice) else upd
+                        if not (ci == 0 and eng.unary_first):
+                            svec[b.state_idx[k]] += upd - old
+                if ci == 0 and eng.unary_first:  # unary factors may share variables
+                    svec = eng.var_sums(msg)
+            svec = eng.var_sums(msg)  # refresh: removes round-off drift of the += updates
+        excl_new = svec[eng.edge_state] - msg
+        new_beliefs = eng.var_beliefs(svec)
+        change = float(np.abs(new_beliefs - beliefs).max()) if beliefs.size else 0.0
+        beliefs = new_beliefs
+        fb_new = None
+        if change <= config.tol or it == config.max_iter:
+            if fb_prev is None:
+                fb_prev = eng.all_factor_beliefs(excl)
+            fb_new = eng.all_factor_beliefs(excl_new)
+            change = max(change, _max_factor_change(fb_new, fb_prev))
+        excl_prev, excl = excl, excl_new
+        fb_prev = fb_new
+        history.append(change)
+        if change <= config.tol:
+            break
+    del excl_prev
+    converged = change <= config.tol
+    if not converged and config.warn:
+        warnings.warn(
+            ConvergenceWarning(
+                f"loopy BP ({config.schedule}, damping {config.damping}) did not converge in "
+                f"{it} iterations: largest belief change {change:.3g} > tol {config.tol:g}; "
+                "try schedule='sequential' or damping=0.5"
+            ),
+            stacklevel=2,
+        )
+    margs = tuple(
+        beliefs[eng.offsets[i]:eng.offsets[i + 1]].copy() for i in range(graph.n_variables)
+    )
+    _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
+    return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
+                    tuple(history))
