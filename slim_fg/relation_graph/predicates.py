@@ -33,6 +33,10 @@ Because each inverse pair is exclusive and the precedence lists a relation and i
 to each other, ``relation_of(b, a) == INVERSE_INDEX[relation_of(a, b)]`` holds exactly for every
 pair of boxes.
 
+All comparisons allow :data:`GEOMETRY_TOLERANCE_M` (1 nm) of floating-point rounding, so that
+boxes with flush faces (a book flush with a shelf's side, sizes like 0.7999999999) get the
+relation that exact arithmetic gives.
+
 Rooms are boxes too: a room is the region box from its floor to its ceiling over its footprint, so
 "object In room" is "the object's centre lies inside the room's footprint and height" (the object
 always fits). Which relations are *allowed* between entity kinds (a room is never In or On an
@@ -50,6 +54,8 @@ from numpy.typing import ArrayLike, NDArray
 from slim_fg.relation_graph.relations import N_RELATIONS, Relation
 
 __all__ = [
+    "DEFAULT_PREDICATES",
+    "GEOMETRY_TOLERANCE_M",
     "PredicateConfig",
     "box_from_bounds",
     "box_gap",
@@ -58,6 +64,9 @@ __all__ = [
     "relation_of",
     "resting_on",
 ]
+
+#: Slack [m] for floating-point rounding in every comparison (far below any physical scale).
+GEOMETRY_TOLERANCE_M = 1e-9
 
 
 @dataclass(frozen=True)
@@ -83,6 +92,10 @@ class PredicateConfig:
             value = getattr(self, name)
             if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
                 raise ValueError(f"PredicateConfig.{name} must be a finite number >= 0, got {value!r}")
+
+
+#: The default thresholds (a module-level instance, usable as a default argument).
+DEFAULT_PREDICATES = PredicateConfig()
 
 
 def _as_boxes(
@@ -160,8 +173,9 @@ def inside(
 def _inside(
     ca: NDArray[np.float64], sa: NDArray[np.float64], cb: NDArray[np.float64], sb: NDArray[np.float64]
 ) -> NDArray[np.bool_]:
-    centre_in = np.all(np.abs(ca - cb) <= sb / 2.0, axis=-1)
-    fits = np.all(sa <= sb, axis=-1) & np.any(sa < sb, axis=-1)
+    e = GEOMETRY_TOLERANCE_M
+    centre_in = np.all(np.abs(ca - cb) <= sb / 2.0 + e, axis=-1)
+    fits = np.all(sa <= sb + e, axis=-1) & np.any(sa < sb - e, axis=-1)
     return centre_in & fits
 
 
@@ -170,7 +184,7 @@ def resting_on(
     size_a: ArrayLike,
     center_b: ArrayLike,
     size_b: ArrayLike,
-    config: PredicateConfig = PredicateConfig(),
+    config: PredicateConfig = DEFAULT_PREDICATES,
 ) -> NDArray[np.bool_]:
     """Whether box a rests On box b (footprint centre over b's top, bottom at b's top).
 
@@ -196,11 +210,12 @@ def _resting_on(
     sb: NDArray[np.float64],
     tol_m: float,
 ) -> NDArray[np.bool_]:
-    over_top = np.all(np.abs(ca[..., :2] - cb[..., :2]) <= sb[..., :2] / 2.0, axis=-1)
+    e = GEOMETRY_TOLERANCE_M
+    over_top = np.all(np.abs(ca[..., :2] - cb[..., :2]) <= sb[..., :2] / 2.0 + e, axis=-1)
     bottom_a = ca[..., 2] - sa[..., 2] / 2.0
     top_b = cb[..., 2] + sb[..., 2] / 2.0
-    touching = np.abs(bottom_a - top_b) <= tol_m
-    above = ca[..., 2] > cb[..., 2]
+    touching = np.abs(bottom_a - top_b) <= tol_m + e
+    above = ca[..., 2] > cb[..., 2] + e
     return over_top & touching & above
 
 
@@ -234,7 +249,7 @@ def relation_masks(
     size_a: ArrayLike,
     center_b: ArrayLike,
     size_b: ArrayLike,
-    config: PredicateConfig = PredicateConfig(),
+    config: PredicateConfig = DEFAULT_PREDICATES,
 ) -> NDArray[np.bool_]:
     """One-hot relation of box a (subject) to box b (object), in ``RELATIONS`` order.
 
@@ -269,7 +284,7 @@ def relation_masks(
     raw[..., Relation.CONTAIN] = _inside(cb, sb, ca, sa)
     raw[..., Relation.ON] = _resting_on(ca, sa, cb, sb, config.on_tolerance_m)
     raw[..., Relation.SUPPORT] = _resting_on(cb, sb, ca, sa, config.on_tolerance_m)
-    raw[..., Relation.PROXIMITY] = _gap(ca, sa, cb, sb) < config.proximity_distance_m
+    raw[..., Relation.PROXIMITY] = _gap(ca, sa, cb, sb) < config.proximity_distance_m - GEOMETRY_TOLERANCE_M
     raw[..., Relation.DISJOINT] = True
     # Precedence order as state indices: In, Contain, On, Support, Proximity, Disjoint.
     order = np.array(
@@ -285,7 +300,7 @@ def relation_of(
     size_a: ArrayLike,
     center_b: ArrayLike,
     size_b: ArrayLike,
-    config: PredicateConfig = PredicateConfig(),
+    config: PredicateConfig = DEFAULT_PREDICATES,
 ) -> NDArray[np.intp]:
     """State index (``Relation`` value) of the relation of box a to box b.
 
