@@ -1,0 +1,119 @@
+"""``slim-fg bench``: the paper's Table I benchmark over scenes x targets x methods x trials.
+
+Exit codes: 0 every planned episode is recorded; 1 some episodes raised (they are not recorded;
+rerunning the same command retries only them); 2 bad arguments or input files.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Any
+
+DEFAULT_TARGETS = "cup,laptop,coffee_machine"
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``bench`` subcommand."""
+    parser = subparsers.add_parser(
+        "bench",
+        help="run the benchmark sweep and write Table I (tables, figures)",
+        description=(
+            "Run every (scene, target, method, trial) search episode in parallel, appending each "
+            "result to OUT/episodes.jsonl as it finishes (a rerun with the same OUT skips the "
+            "finished ones), then write OUT/table.md, OUT/table.csv, OUT/paths.png and "
+            "OUT/metrics.png. Trial k uses target placement k mod n_placements and a seed "
+            "derived from --seed, the scene, the target and k (the same for every method)."
+        ),
+    )
+    parser.add_argument(
+        "--scene",
+        dest="scenes",
+        nargs="+",
+        action="extend",
+        metavar="S",
+        help="scene file(s) (repeatable; default: the bundled apartment)",
+    )
+    parser.add_argument(
+        "--targets",
+        default=DEFAULT_TARGETS,
+        help=f"comma list of target classes, spaces or underscores (default {DEFAULT_TARGETS})",
+    )
+    parser.add_argument(
+        "--methods",
+        default="all",
+        help="'all' or a comma list of uds, ids-known-static, ids-known-dynamic, ids-unknown, "
+        "ihs-unknown (default all)",
+    )
+    parser.add_argument("--trials", type=int, default=6, help="trials per cell (default 6)")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="parallel episodes (default: the number of CPUs; 1 runs them in this process)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="base seed (default 0)")
+    parser.add_argument(
+        "--executor",
+        choices=("process", "dask"),
+        default="process",
+        help="local process pool (default) or a Dask cluster",
+    )
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="Dask scheduler address (with --executor dask; default: a local cluster)",
+    )
+    parser.add_argument("--kb", default=None, help="knowledge base for every episode")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    # For tests and dry runs: the episode / placements functions as "module:function".
+    parser.add_argument("--episode-fn", default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--placements-fn", default=None, help=argparse.SUPPRESS)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handle ``slim-fg bench``."""
+    from slim_fg.benchmark.harness import (
+        BenchmarkConfig,
+        load_callable,
+        parse_methods,
+        parse_targets,
+        run_benchmark,
+        scene_n_placements,
+    )
+    from slim_fg.paths import default_scene_path
+
+    scenes = tuple(args.scenes) if args.scenes else (str(default_scene_path()),)
+    config = BenchmarkConfig(
+        scenes=scenes,
+        targets=parse_targets(args.targets),
+        methods=parse_methods(args.methods),
+        trials=args.trials,
+        seed=args.seed,
+        jobs=args.jobs if args.jobs is not None else (os.cpu_count() or 1),
+        executor=args.executor,
+        scheduler=args.scheduler,
+        kb_path=args.kb,
+    )
+    episode_fn = load_callable(args.episode_fn) if args.episode_fn else None
+    placements = load_callable(args.placements_fn) if args.placements_fn else scene_n_placements
+    result = run_benchmark(config, args.out, episode_fn=episode_fn, n_placements=placements)
+    print(
+        f"{len(result.records)} of {result.n_planned} episodes recorded "
+        f"({result.n_run} run now, {result.n_skipped} already done) in {result.wall_time_s:.1f} s"
+    )
+    for path in result.outputs:
+        print(f"wrote {path}")
+    if result.failed:
+        for key, message in result.failed.items():
+            print(f"slim-fg bench: episode {key} failed: {message}", file=sys.stderr)
+        print(
+            f"slim-fg bench: {len(result.failed)} episode(s) failed; rerun the same command to "
+            "retry them",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
