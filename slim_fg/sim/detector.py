@@ -1,0 +1,552 @@
+"""The simulated camera and object detector, and the effective observation region E.
+
+Input: a :class:`slim_fg.scene.model.Scene` (its objects at the trial's placements), its
+:class:`slim_fg.scene.voxel_map.WorldGeometry`, and a camera pose ``T_world_camera``. Output: a
+:class:`slim_fg.observation.Observation` (detections plus the region test E of that pose).
+
+Frames and camera model
+-----------------------
+World: right-handed, z up, metres. Camera: origin at the optical centre, looking along its own
++x axis, +y to the left, +z up (ROS body frame); :func:`camera_pose` builds ``T_world_camera``
+from the base pose (x, y, yaw), the camera height and a pitch (positive pitch looks DOWN, the
+right-hand rotation about the camera's +y axis). The pinhole projection of a point
+``(x_c, y_c, z_c)`` in the camera frame is ``u = c_u - f_u y_c / x_c``, ``v = c_v - f_v z_c / x_c``
+with ``f_u = (W / 2) / tan(hfov / 2)``, ``f_v = (H / 2) / tan(vfov / 2)``, ``c = (W / 2, H / 2)``;
+u grows to the right, v downwards, the image spans ``[0, W] x [0, H]``.
+
+Effective observation region E (paper, measurement potential)
+------------------------------------------------------------
+A point p is in E of pose T for class c when
+
+1. it is in the view frustum (``x_c > 0`` and its projection lies in the image),
+2. its distance to the optical centre lies in ``[min_range_m, range_by_size_m[size class of c]]``
+   (paper: large 5 m, mid 4 m, small 2.5 m),
+3. it is not occluded: the first static surface on the ray camera -> p is no nearer than
+   ``|p - camera| - visibility_margin_m``. The occluders are the static boxes
+   (:meth:`slim_fg.scene.model.Scene.static_boxes`) minus the objects of class c themselves (a
+   sofa's particles at the true sofa position must not be hidden by the sofa's own box).
+
+Detector (paper, simulation setup)
+----------------------------------
+An object o is *detectable* from T when its box centre is in the frustum and in range (the
+paper measures the range to the object's centre), and it is not fully occluded: of the
+``occlusion_samples`` points of its box (centre first, then shrunk corners, face and edge centres)
+at least one lies in the frustum and is reached by its ray (a first hit on o's own box counts as
+reached). A detectable object is reported with probability P_TP (else a false negative,
+P_FN = 1 - P_TP), at its centre plus Gaussian noise (``position_noise_m`` per axis), with the image
+bounding box of its 8 projected corners clipped to the image. False positives: for each object
+class present in the scene, independently with probability P_FP per view, one spurious detection
+of that class at a uniformly drawn point of E (for that class) of the view (rejection sampling;
+none if no candidate falls in E), with the bounding box of a box of the class's typical size.
+Every random number comes from the ``rng`` passed in; the draws per view do not depend on which
+objects are visible, so runs are reproducible.
+
+Note: E(centre) implies "detectable", but an object whose centre is occluded may still be
+detectable through another sample point (partial occlusion), and E for class c ignores other
+objects of class c as occluders.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.errors import SceneError
+from slim_fg.observation import Detection, Observation, RegionTest
+from slim_fg.scene.model import Box, Scene, SensorConfig
+from slim_fg.scene.voxel_map import WorldGeometry
+from slim_fg.vocabulary import SIZE_CLASSES, Vocabulary, load_vocabulary
+
+#: Default margin of the occlusion test [m]: surfaces this close before a point do not hide it.
+DEFAULT_VISIBILITY_MARGIN_M = 0.05
+
+#: Box sample points in box-local units ([-1, 1] per half axis), in the order the detector uses
+#: them: centre, 8 corners, 6 face centres, 12 edge midpoints (the 3 x 3 x 3 lattice).
+_LATTICE = np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1], indexing="ij")).reshape(3, -1).T
+_ORDER_KEY = {0: 0, 3: 1, 1: 2, 2: 3}  # number of non-zero coordinates -> rank
+BOX_SAMPLE_UNITS: NDArray[np.float64] = _LATTICE[
+    np.argsort([_ORDER_KEY[int(np.count_nonzero(p))] for p in _LATTICE], kind="stable")
+].astype(np.float64)
+
+#: Sample points are pulled this far toward the centre (fraction of the half size), so a ray to
+#: a sample crosses the object's own surface first (then counts as reaching it).
+SAMPLE_SHRINK = 0.9
+
+
+# --- camera pose and projection ----------------------------------------------------------
+def camera_pose(
+    x_m: float, y_m: float, yaw_rad: float, height_m: float, pitch_rad: float = 0.0
+) -> NDArray[np.float64]:
+    """T_world_camera (4, 4) of a camera at (x, y, height) with heading yaw and pitch.
+
+    Parameters
+    ----------
+    x_m, y_m : position of the base / optical centre in the floor plane [m].
+    yaw_rad : heading about +z [rad], 0 looks along world +x.
+    height_m : height of the optical centre above the floor [m].
+    pitch_rad : tilt [rad]; positive looks down.
+
+    Returns
+    -------
+    (4, 4) homogeneous transform from camera to world coordinates.
+    """
+    return camera_poses(np.array([[x_m, y_m, yaw_rad]]), height_m, pitch_rad)[0]
+
+
+def camera_poses(
+    poses_xy_yaw: NDArray[np.float64], height_m: float, pitch_rad: float | NDArray[np.float64] = 0.0
+) -> NDArray[np.float64]:
+    """Vectorised :func:`camera_pose`.
+
+    Parameters
+    ----------
+    poses_xy_yaw : (n, 3) rows ``(x [m], y [m], yaw [rad])``.
+    height_m : optical-centre height [m].
+    pitch_rad : scalar or (n,) pitch [rad], positive looks down.
+
+    Returns
+    -------
+    (n, 4, 4) T_world_camera.
+    """
+    poses = np.asarray(poses_xy_yaw, dtype=np.float64).reshape(-1, 3)
+    n = poses.shape[0]
+    pitch = np.broadcast_to(np.asarray(pitch_rad, dtype=np.float64), (n,))
+    cy, sy = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    # R = Rz(yaw) @ Ry(pitch); Ry(p) = [[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]].
+    T = np.zeros((n, 4, 4))
+    T[:, 0, 0] = cy * cp
+    T[:, 0, 1] = -sy
+    T[:, 0, 2] = cy * sp
+    T[:, 1, 0] = sy * cp
+    T[:, 1, 1] = cy
+    T[:, 1, 2] = sy * sp
+    T[:, 2, 0] = -sp
+    T[:, 2, 2] = cp
+    T[:, 0, 3] = poses[:, 0]
+    T[:, 1, 3] = poses[:, 1]
+    T[:, 2, 3] = height_m
+    T[:, 3, 3] = 1.0
+    return T
+
+
+def _check_pose(T_world_camera: NDArray[np.float64]) -> NDArray[np.float64]:
+    T = np.asarray(T_world_camera, dtype=np.float64)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"T_world_camera must be a finite (4, 4) matrix, got shape {T.shape}")
+    return T
+
+
+def _check_points(points: NDArray[np.float64]) -> NDArray[np.float64]:
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim == 1 and pts.shape[0] == 3:
+        pts = pts.reshape(1, 3)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError(f"points must have shape (n, 3), got {pts.shape}")
+    return pts
+
+
+def to_camera_frame(
+    T_world_camera: NDArray[np.float64], points: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """(n, 3) world points [m] expressed in the camera frame [m]."""
+    T = _check_pose(T_world_camera)
+    return np.asarray((_check_points(points) - T[:3, 3]) @ T[:3, :3])
+
+
+@dataclass(frozen=True)
+class PinholeCamera:
+    """Pinhole projection with the sensor's field of view and image size.
+
+    Attributes
+    ----------
+    hfov_rad, vfov_rad : full horizontal / vertical field of view [rad].
+    width_px, height_px : image size [pixels].
+    """
+
+    hfov_rad: float
+    vfov_rad: float
+    width_px: int
+    height_px: int
+
+    @classmethod
+    def from_sensor(cls, sensor: SensorConfig) -> PinholeCamera:
+        return cls(
+            float(sensor.hfov_rad),
+            float(sensor.vfov_rad),
+            int(sensor.image_width_px),
+            int(sensor.image_height_px),
+        )
+
+    @property
+    def tan_half_h(self) -> float:
+        return float(np.tan(0.5 * self.hfov_rad))
+
+    @property
+    def tan_half_v(self) -> float:
+        return float(np.tan(0.5 * self.vfov_rad))
+
+    @property
+    def focal_px(self) -> tuple[float, float]:
+        """(f_u, f_v) [pixels]."""
+        return 0.5 * self.width_px / self.tan_half_h, 0.5 * self.height_px / self.tan_half_v
+
+    def in_frustum_camera(self, p_cam: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """(n,) True for camera-frame points (n, 3) in front of the camera and inside the image."""
+        x = p_cam[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ok = (
+                (x > 0.0)
+                & (np.abs(p_cam[:, 1]) <= x * self.tan_half_h)
+                & (np.abs(p_cam[:, 2]) <= x * self.tan_half_v)
+            )
+        return np.asarray(ok)
+
+    def project_camera(
+        self, p_cam: NDArray[np.float64], min_depth_m: float = 1e-3
+    ) -> NDArray[np.float64]:
+        """(n, 2) pixel coordinates (u, v) of camera-frame points; depth clamped to ``min_depth_m``."""
+        f_u, f_v = self.focal_px
+        depth = np.maximum(p_cam[:, 0], min_depth_m)
+        u = 0.5 * self.width_px - f_u * p_cam[:, 1] / depth
+        v = 0.5 * self.height_px - f_v * p_cam[:, 2] / depth
+        return np.stack([u, v], axis=1)
+
+    def project(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Project world points.
+
+        Returns
+        -------
+        ``(uv (n, 2) [pixels], depth (n,) [m])``; depth is the camera-frame x (<= 0: behind).
+        """
+        p_cam = to_camera_frame(T_world_camera, points)
+        return self.project_camera(p_cam), p_cam[:, 0].copy()
+
+    def bbox_of_points(self, p_cam: NDArray[np.float64]) -> tuple[float, float, float, float]:
+        """Image bounding box (u_min, v_min, u_max, v_max) of camera-frame points, clipped."""
+        uv = self.project_camera(p_cam)
+        u = np.clip(uv[:, 0], 0.0, self.width_px)
+        v = np.clip(uv[:, 1], 0.0, self.height_px)
+        return float(u.min()), float(v.min()), float(u.max()), float(v.max())
+
+
+# --- effective region -----------------------------------------------------------------------
+class EffectiveRegion:
+    """The effective observation region E of camera poses (vectorised over points).
+
+    Parameters
+    ----------
+    geometry : static geometry of the scene (occluders).
+    sensor : sensor settings (default: the scene's).
+    visibility_margin_m : margin of the occlusion test [m].
+    vocabulary : vocabulary giving each class's size class (default: the bundled one).
+    """
+
+    def __init__(
+        self,
+        geometry: WorldGeometry,
+        sensor: SensorConfig | None = None,
+        *,
+        visibility_margin_m: float = DEFAULT_VISIBILITY_MARGIN_M,
+        vocabulary: Vocabulary | None = None,
+    ) -> None:
+        self.geometry = geometry
+        self.sensor = sensor if sensor is not None else geometry.scene.sensor
+        if not visibility_margin_m >= 0.0:
+            raise ValueError(f"visibility_margin_m must be >= 0, got {visibility_margin_m}")
+        self.visibility_margin_m = float(visibility_margin_m)
+        self.vocabulary = vocabulary if vocabulary is not None else load_vocabulary()
+        self.camera = PinholeCamera.from_sensor(self.sensor)
+
+    def resolve(self, class_name: str) -> tuple[str | None, str]:
+        """``(canonical class or None, size class)`` of a class name or a size-class name."""
+        if class_name in SIZE_CLASSES:
+            return None, class_name
+        info = self.vocabulary.get(class_name)
+        return info.name, info.size_class
+
+    def max_range_m(self, class_name: str) -> float:
+        """Effective range [m] of a class (or of a size class)."""
+        return self.sensor.range_for(self.resolve(class_name)[1])
+
+    def __call__(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64], class_name: str
+    ) -> NDArray[np.bool_]:
+        """Same as :meth:`contains`."""
+        return self.contains(T_world_camera, points, class_name)
+
+    def contains(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64], class_name: str
+    ) -> NDArray[np.bool_]:
+        """Test many points for membership of E (one batched ray cast).
+
+        Parameters
+        ----------
+        T_world_camera : (4, 4) camera pose.
+        points : (n, 3) world points [m].
+        class_name : a vocabulary class (any phrase) or a size class ``small``/``mid``/``large``
+            (then no object is left out of the occluders).
+
+        Returns
+        -------
+        (n,) bool, True inside E.
+        """
+        T = _check_pose(T_world_camera)
+        pts = _check_points(points)
+        canonical, size_class = self.resolve(class_name)
+        max_range = self.sensor.range_for(size_class)
+        delta = pts - T[:3, 3]
+        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        candidate = (distance >= self.sensor.min_range_m) & (distance <= max_range)
+        index = np.flatnonzero(candidate)
+        p_cam = delta[index] @ T[:3, :3]
+        index = index[self.camera.in_frustum_camera(p_cam)]
+        inside = np.zeros(pts.shape[0], dtype=bool)
+        if index.size:
+            caster = self.geometry.raycaster_without(canonical)
+            inside[index] = caster.visible(T[:3, 3], pts[index], margin_m=self.visibility_margin_m)
+        return inside
+
+    def region_test(self, T_world_camera: NDArray[np.float64]) -> RegionTest:
+        """E of one pose as a :data:`slim_fg.observation.RegionTest` callable."""
+        return partial(self.contains, _check_pose(T_world_camera).copy())
+
+
+# --- detector -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Settings of the simulated detector beyond the scene's :class:`SensorConfig`.
+
+    Attributes
+    ----------
+    visibility_margin_m : margin of the occlusion tests [m].
+    false_positive_candidates : points drawn per false positive when sampling E (rejection
+        sampling); if none falls in E the false positive is dropped.
+    """
+
+    visibility_margin_m: float = DEFAULT_VISIBILITY_MARGIN_M
+    false_positive_candidates: int = 256
+
+    def __post_init__(self) -> None:
+        if not self.visibility_margin_m >= 0.0:
+            raise ValueError(
+                f"DetectorConfig.visibility_margin_m must be >= 0, got {self.visibility_margin_m}"
+            )
+        if int(self.false_positive_candidates) < 1:
+            raise ValueError(
+                "DetectorConfig.false_positive_candidates must be >= 1, got "
+                f"{self.false_positive_candidates}"
+            )
+
+
+def box_sample_units(n: int) -> NDArray[np.float64]:
+    """(n, 3) sample points in box-local half-size units: lattice first, then Halton points."""
+    if n <= len(BOX_SAMPLE_UNITS):
+        return BOX_SAMPLE_UNITS[:n].copy()
+    from scipy.stats import qmc
+
+    extra = 2.0 * qmc.Halton(d=3, scramble=False).random(n - len(BOX_SAMPLE_UNITS)) - 1.0
+    return np.vstack([BOX_SAMPLE_UNITS, extra])
+
+
+class Detector:
+    """The simulated object detector of the paper's experiments.
+
+    Parameters
+    ----------
+    scene : the scene with its objects at this trial's placements.
+    geometry : static geometry (built from ``scene`` if None; must match its static boxes).
+    config : detector settings (sensor settings come from ``scene.sensor``).
+    vocabulary : class vocabulary (size classes); default: the bundled one.
+
+    Raises
+    ------
+    SceneError
+        If ``geometry`` was built from a scene with different static boxes.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        geometry: WorldGeometry | None = None,
+        config: DetectorConfig | None = None,
+        *,
+        vocabulary: Vocabulary | None = None,
+    ) -> None:
+        if geometry is None:
+            geometry = WorldGeometry.from_scene(scene)
+        elif not geometry.same_static_geometry(scene):
+            raise SceneError(
+                f"Detector: the geometry was built from scene {geometry.scene.name!r} whose static "
+                f"boxes differ from those of scene {scene.name!r}; rebuild it with "
+                "WorldGeometry.from_scene(scene)"
+            )
+        self.scene = scene
+        self.geometry = geometry
+        self.config = config if config is not None else DetectorConfig()
+        self.sensor = scene.sensor
+        self.region = EffectiveRegion(
+            geometry,
+            self.sensor,
+            visibility_margin_m=self.config.visibility_margin_m,
+            vocabulary=vocabulary,
+        )
+        self.camera = self.region.camera
+        vocab = self.region.vocabulary
+        objects = scene.objects
+        self.object_ids: tuple[str, ...] = tuple(o.id for o in objects)
+        self.object_classes: tuple[str, ...] = tuple(vocab.canonical(o.class_name) for o in objects)
+        self.max_range_m = np.array(
+            [self.sensor.range_for(vocab.get(c).size_class) for c in self.object_classes]
+        )  # (m,)
+        self.centers = np.array([o.box.center for o in objects]).reshape(-1, 3)  # (m, 3)
+        self.corners = np.array([o.box.corners() for o in objects]).reshape(-1, 8, 3)
+        units = box_sample_units(int(self.sensor.occlusion_samples)) * SAMPLE_SHRINK  # (s, 3)
+        self.samples = np.array(
+            [o.box.center + (units * 0.5 * o.box.size) @ o.box.rotation.T for o in objects]
+        ).reshape(len(objects), units.shape[0], 3)  # (m, s, 3)
+        self.own_box = np.array(
+            [geometry.static_index(o.id) for o in objects], dtype=np.int64
+        )  # (m,)
+        self.false_positive_classes: tuple[str, ...] = tuple(sorted(set(self.object_classes)))
+
+    # --- E --------------------------------------------------------------------------------
+    def effective_region(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64], class_name: str
+    ) -> NDArray[np.bool_]:
+        """E of a pose for a class: see :meth:`EffectiveRegion.contains`."""
+        return self.region.contains(T_world_camera, points, class_name)
+
+    # --- visibility -----------------------------------------------------------------------
+    def detectable(self, T_world_camera: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """(m,) True for the scene's objects the camera can detect (before P_TP), in object order.
+
+        All sample rays of all candidate objects go to open3d in one batch.
+        """
+        T = _check_pose(T_world_camera)
+        m = len(self.object_ids)
+        if m == 0:
+            return np.zeros(0, dtype=bool)
+        origin = T[:3, 3]
+        delta = self.centers - origin
+        distance = np.linalg.norm(delta, axis=1)
+        candidate = (
+            (distance >= self.sensor.min_range_m)
+            & (distance <= self.max_range_m)
+            & self.camera.in_frustum_camera(delta @ T[:3, :3])
+        )
+        result = np.zeros(m, dtype=bool)
+        index = np.flatnonzero(candidate)
+        if index.size == 0:
+            return result
+        samples = self.samples[index]  # (k, s, 3)
+        k, s, _ = samples.shape
+        flat = samples.reshape(-1, 3)
+        in_view = self.camera.in_frustum_camera((flat - origin) @ T[:3, :3])
+        own = np.repeat(self.own_box[index], s)
+        visible = self.geometry.raycaster.visible(
+            origin, flat, margin_m=self.config.visibility_margin_m, own_box=own
+        )
+        result[index] = np.any((in_view & visible).reshape(k, s), axis=1)
+        return result
+
+    # --- detections -------------------------------------------------------------------------
+    def detect(
+        self, T_world_camera: NDArray[np.float64], *, rng: np.random.Generator
+    ) -> list[Detection]:
+        """Simulate one detector run from a camera pose.
+
+        Parameters
+        ----------
+        T_world_camera : (4, 4) camera pose.
+        rng : source of every random draw (P_TP, noise, false positives).
+
+        Returns
+        -------
+        True detections in scene object order, then false positives (``object_id`` None).
+        """
+        T = _check_pose(T_world_camera)
+        m = len(self.object_ids)
+        keep = rng.random(m) < self.sensor.p_true_positive
+        noise = rng.normal(0.0, 1.0, size=(m, 3)) * self.sensor.position_noise_m
+        fp_draw = rng.random(len(self.false_positive_classes)) < self.sensor.p_false_positive
+        detected = np.flatnonzero(self.detectable(T) & keep)
+        detections: list[Detection] = []
+        R, t = T[:3, :3], T[:3, 3]
+        for k in detected:  # loop over the (few) detected objects to build result records
+            p_cam = (self.corners[k] - t) @ R
+            detections.append(
+                Detection(
+                    class_name=self.object_classes[k],
+                    position_m=self.centers[k] + noise[k],
+                    bbox_px=self.camera.bbox_of_points(p_cam),
+                    object_id=self.object_ids[k],
+                )
+            )
+        for c in np.flatnonzero(fp_draw):  # loop over classes that fire a false positive
+            spurious = self._false_positive(T, self.false_positive_classes[c], rng=rng)
+            if spurious is not None:
+                detections.append(spurious)
+        return detections
+
+    def observe(
+        self, T_world_camera: NDArray[np.float64], *, rng: np.random.Generator
+    ) -> Observation:
+        """One view: the detections and E bound to this pose."""
+        T = _check_pose(T_world_camera).copy()
+        return Observation(
+            camera_pose=T,
+            detections=tuple(self.detect(T, rng=rng)),
+            in_region=self.region.region_test(T),
+        )
+
+    def sample_region(
+        self,
+        T_world_camera: NDArray[np.float64],
+        class_name: str,
+        n: int,
+        *,
+        rng: np.random.Generator,
+    ) -> NDArray[np.float64]:
+        """Up to ``n`` points drawn uniformly (in pixel and range) from E; (k <= n, 3) [m]."""
+        T = _check_pose(T_world_camera)
+        max_range = self.region.max_range_m(class_name)
+        lo = self.sensor.min_range_m
+        u = rng.random((n, 2)) * 2.0 - 1.0  # normalised image coordinates
+        # Uniform in volume of the range shell along each ray: r^3 uniform.
+        r = np.cbrt(lo**3 + rng.random(n) * (max_range**3 - lo**3))
+        direction = np.stack(
+            [np.ones(n), -u[:, 0] * self.camera.tan_half_h, -u[:, 1] * self.camera.tan_half_v],
+            axis=1,
+        )
+        direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+        points = T[:3, 3] + (direction * r[:, None]) @ T[:3, :3].T
+        return points[self.region.contains(T, points, class_name)]
+
+    def _false_positive(
+        self, T: NDArray[np.float64], class_name: str, *, rng: np.random.Generator
+    ) -> Detection | None:
+        points = self.sample_region(T, class_name, self.config.false_positive_candidates, rng=rng)
+        if points.shape[0] == 0:
+            return None
+        point = points[0]
+        size = np.asarray(self.region.vocabulary.get(class_name).size_m, dtype=np.float64)
+        corners = Box(center=point, size=size, yaw=0.0).corners()
+        p_cam = (corners - T[:3, 3]) @ T[:3, :3]
+        return Detection(
+            class_name=class_name,
+            position_m=point,
+            bbox_px=self.camera.bbox_of_points(p_cam),
+            object_id=None,
+        )
+
+
+def detections_by_object(detections: Sequence[Detection]) -> dict[str, Detection]:
+    """True detections keyed by ``object_id`` (false positives left out)."""
+    return {d.object_id: d for d in detections if d.object_id is not None}
