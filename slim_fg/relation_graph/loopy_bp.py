@@ -41,7 +41,7 @@ from __future__ import annotations
 import logging
 import warnings
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -86,8 +86,8 @@ class BPConfig:
         Emit :class:`~slim_fg.errors.ConvergenceWarning` when ``max_iter`` is reached.
     """
 
-    schedule: Schedule = "sequential"
-    damping: float = 0.0
+    schedule: Schedule = "parallel"
+    damping: float = 0.5
     tol: float = 1e-9
     max_iter: int = 1000
     log_domain: bool = False
@@ -106,7 +106,8 @@ class BPConfig:
             raise ValueError(f"BPConfig.max_iter must be an integer >= 1, got {self.max_iter!r}")
 
 
-#: libDAI's ``BP[updates=PARALL,damping=0.5,tol=1e-9,maxiter=1000]``: the parity reference.
+#: libDAI's ``BP[updates=PARALL,damping=0.5,tol=1e-9,maxiter=1000]``: the parity reference and
+#: the default (it converges on every SLiM benchmark graph, 5 to 50 entities).
 PARITY_CONFIG = BPConfig(schedule="parallel", damping=0.5, tol=1e-9, max_iter=1000)
 
 
@@ -247,11 +248,50 @@ def _new_messages(
     return out
 
 
-def _factor_beliefs(b: _Block, excl: list[NDArray[np.float64]]) -> NDArray[np.float64]:
-    """Normalised factor beliefs (n, prod(shape)) of block ``b`` from log var->factor messages."""
-    q = [np.exp(e - e.max(1, keepdims=True)) for e in excl]
-    full = _outer(q, log=False) * b.table_flat
-    return full / np.maximum(full.sum(1, keepdims=True), _TINY)
+#: Factors per chunk when comparing factor beliefs (keeps the (chunk, prod(shape)) temporaries in
+#: cache instead of materialising all factor beliefs at once).
+_CHUNK = 2048
+
+
+def _factor_belief_change(
+    b: _Block, q_old: list[NDArray[np.float64]], q_new: list[NDArray[np.float64]]
+) -> float:
+    """Largest L-inf change of block ``b``'s normalised factor beliefs.
+
+    ``q_old[k]``, ``q_new[k]`` (n, s_k) are var->factor messages (any positive scale) of two
+    successive iterations; the factor belief is ``table * outer(q_0, ..., q_{r-1})`` normalised.
+    """
+    worst = 0.0
+    for a in range(0, b.n, _CHUNK):
+        z = slice(a, min(a + _CHUNK, b.n))
+        tab = b.table_flat if b.table_flat.shape[0] == 1 else b.table_flat[z]
+        pair = []
+        for qs in (q_old, q_new):
+            full = _outer([q[z] for q in qs], log=False) * tab
+            full /= np.maximum(full.sum(1, keepdims=True), _TINY)
+            pair.append(full)
+        worst = max(worst, float(np.abs(pair[1] - pair[0]).max()))
+    return worst
+
+
+def _factor_belief_change_sm(
+    b: _Block, q_old: list[NDArray[np.float64]], q_new: list[NDArray[np.float64]]
+) -> float:
+    """As :func:`_factor_belief_change`, for state-major ``(s_k, n)`` messages."""
+    tab = b.table_flat.T  # (prod(shape), 1 or n)
+    worst = 0.0
+    for a in range(0, b.n, 4 * _CHUNK):
+        z = slice(a, min(a + 4 * _CHUNK, b.n))
+        pair = []
+        for qs in (q_old, q_new):
+            full = qs[0][:, z]
+            for v in qs[1:]:
+                full = (full[:, None, :] * v[None, :, z]).reshape(-1, full.shape[1])
+            full = full * (tab if tab.shape[1] == 1 else tab[:, z])
+            full /= np.maximum(full.sum(0), _TINY)
+            pair.append(full)
+        worst = max(worst, float(np.abs(pair[1] - pair[0]).max()))
+    return worst
 
 
 class _Engine:
@@ -329,7 +369,9 @@ class _Engine:
 
     # ------------------------------------------------------------------------ helpers
     def var_sums(self, msg: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.bincount(self.edge_state, weights=msg, minlength=self.n_states).astype(np.float64)
+        return np.asarray(
+            np.bincount(self.edge_state, weights=msg, minlength=self.n_states), dtype=np.float64
+        )
 
     def var_beliefs(self, svec: NDArray[np.float64]) -> NDArray[np.float64]:
         """Flat normalised variable beliefs from log sums (n_states,)."""
@@ -346,12 +388,16 @@ class _Engine:
     def split(self, excl: NDArray[np.float64], b: _Block) -> list[NDArray[np.float64]]:
         return [excl[b.msg_idx[k]].reshape(b.n, b.shape[k]) for k in range(b.arity)]
 
-    def all_factor_beliefs(self, excl: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-        return [_factor_beliefs(b, self.split(excl, b)) for b in self.full_blocks]
-
-
-def _max_factor_change(a: list[NDArray[np.float64]], b: list[NDArray[np.float64]]) -> float:
-    return max((float(np.abs(x - y).max()) for x, y in zip(a, b) if x.size), default=0.0)
+    def factor_change(self, excl_old: NDArray[np.float64], excl_new: NDArray[np.float64]) -> float:
+        """Largest factor-belief change between two flat log var->factor message arrays."""
+        worst = 0.0
+        for b in self.full_blocks:
+            if b.n == 0:
+                continue
+            qo = [np.exp(e - e.max(1, keepdims=True)) for e in self.split(excl_old, b)]
+            qn = [np.exp(e - e.max(1, keepdims=True)) for e in self.split(excl_new, b)]
+            worst = max(worst, _factor_belief_change(b, qo, qn))
+        return worst
 
 
 def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> BPResult:
@@ -362,7 +408,8 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
     graph : CompiledFactorGraph
         The model.
     config : BPConfig, optional
-        Settings; default ``BPConfig()`` (sequential, undamped, tol 1e-9, 1000 sweeps).
+        Settings; default ``BPConfig()``: parallel, damping 0.5, tol 1e-9, 1000 iterations
+        (libDAI's damped PARALL; converges on every SLiM benchmark graph).
 
     Returns
     -------
@@ -382,55 +429,10 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
             "CompiledFactorGraph.from_pgmpy(model) for a pgmpy FactorGraph"
         )
     eng = _Engine(graph, config)
-    d = float(config.damping)
-    msg = np.zeros(eng.n_msg)  # uniform start (log 1)
-    svec = np.zeros(eng.n_states)
-    excl = np.zeros(eng.n_msg)
-    beliefs = eng.var_beliefs(svec)
-    fb_prev: list[NDArray[np.float64]] | None = None
-    excl_prev = excl
-    history: list[float] = []
-    change = np.inf
-    it = 0
-    while it < config.max_iter:
-        it += 1
-        if config.schedule == "parallel":
-            new = np.empty_like(msg)
-            for b in eng.full_blocks:
-                for k, m in enumerate(_new_messages(b, eng.split(excl, b), config.log_domain)):
-                    new[b.msg_idx[k]] = m.reshape(-1)
-            msg = new if d == 0.0 else d * msg + (1.0 - d) * new
-            svec = eng.var_sums(msg)
-        else:
-            for ci, blocks in enumerate(eng.classes):
-                for b in blocks:
-                    ex = [svec[b.state_idx[k]] - msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
-                          for k in range(b.arity)]
-                    for k, m in enumerate(_new_messages(b, ex, config.log_domain)):
-                        old = msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
-                        upd = m if d == 0.0 else d * old + (1.0 - d) * m
-                        msg[b.msg_idx[k]] = upd.reshape(-1) if isinstance(b.msg_idx[k], slice) else upd
-                        if not (ci == 0 and eng.unary_first):
-                            svec[b.state_idx[k]] += upd - old
-                if ci == 0 and eng.unary_first:  # unary factors may share variables
-                    svec = eng.var_sums(msg)
-            svec = eng.var_sums(msg)  # refresh: removes round-off drift of the += updates
-        excl_new = svec[eng.edge_state] - msg
-        new_beliefs = eng.var_beliefs(svec)
-        change = float(np.abs(new_beliefs - beliefs).max()) if beliefs.size else 0.0
-        beliefs = new_beliefs
-        fb_new = None
-        if change <= config.tol or it == config.max_iter:
-            if fb_prev is None:
-                fb_prev = eng.all_factor_beliefs(excl)
-            fb_new = eng.all_factor_beliefs(excl_new)
-            change = max(change, _max_factor_change(fb_new, fb_prev))
-        excl_prev, excl = excl, excl_new
-        fb_prev = fb_new
-        history.append(change)
-        if change <= config.tol:
-            break
-    del excl_prev
+    if eng.uniform_card and not config.log_domain and config.schedule == "parallel":
+        beliefs, it, change, history = _run_parallel_uniform(eng, config)
+    else:
+        beliefs, it, change, history = _run_generic(eng, config)
     converged = change <= config.tol
     if not converged and config.warn:
         warnings.warn(
@@ -447,3 +449,157 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
     _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
     return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
                     tuple(history))
+
+
+def _run_generic(
+    eng: _Engine, config: BPConfig
+) -> tuple[NDArray[np.float64], int, float, list[float]]:
+    """Any cardinalities, both schedules, both domains (list-of-blocks implementation)."""
+    d = float(config.damping)
+    msg = np.zeros(eng.n_msg)  # uniform start (log 1)
+    svec = np.zeros(eng.n_states)
+    excl = np.zeros(eng.n_msg)
+    beliefs = eng.var_beliefs(svec)
+    history: list[float] = []
+    change = np.inf
+    it = 0
+    while it < config.max_iter:
+        it += 1
+        if config.schedule == "parallel":
+            new = np.empty_like(msg)
+            for b in eng.full_blocks:
+                for k, m in enumerate(_new_messages(b, eng.split(excl, b), config.log_domain)):
+                    new[b.msg_idx[k]] = m.reshape(-1)
+            msg = new if d == 0.0 else d * msg + (1.0 - d) * new
+        else:
+            for ci, blocks in enumerate(eng.classes):
+                for b in blocks:
+                    ex = [svec[b.state_idx[k]] - msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
+                          for k in range(b.arity)]
+                    for k, m in enumerate(_new_messages(b, ex, config.log_domain)):
+                        old = msg[b.msg_idx[k]].reshape(b.n, b.shape[k])
+                        upd = m if d == 0.0 else d * old + (1.0 - d) * m
+                        msg[b.msg_idx[k]] = upd.reshape(-1) if isinstance(b.msg_idx[k], slice) else upd
+                        if not (ci == 0 and eng.unary_first):
+                            svec[b.state_idx[k]] += upd - old
+                if ci == 0 and eng.unary_first:  # unary factors may share variables
+                    svec = eng.var_sums(msg)
+        svec = eng.var_sums(msg)  # (sequential: removes round-off drift of the += updates)
+        excl_new = svec[eng.edge_state] - msg
+        new_beliefs = eng.var_beliefs(svec)
+        change = float(np.abs(new_beliefs - beliefs).max()) if beliefs.size else 0.0
+        beliefs = new_beliefs
+        if change <= config.tol or it == config.max_iter:
+            change = max(change, eng.factor_change(excl, excl_new))
+        excl = excl_new
+        history.append(change)
+        if change <= config.tol:
+            break
+    return beliefs, it, change, history
+
+
+def _run_parallel_uniform(
+    eng: _Engine, config: BPConfig
+) -> tuple[NDArray[np.float64], int, float, list[float]]:
+    """Flooding schedule when every variable has the same cardinality ``c`` (linear domain).
+
+    Same maths as :func:`_run_generic`, but on state-major ``(c, edges)`` arrays with
+    preallocated buffers: every reduction runs over the short state axis 0 (numpy vectorises
+    along the long edge axis), outer products broadcast along edges, and each contraction is one
+    BLAS ``(c, P) @ (P, F)`` product. An iteration is a fixed, small number of numpy calls.
+    """
+    c = eng.uniform_card
+    d = float(config.damping)
+    n_var = eng.graph.n_variables
+    n_edges = eng.n_msg // c
+    edge_var = eng.edge_state.reshape(n_edges, c)[:, 0] // c
+    flat_index = (np.arange(c)[:, None] * n_var + edge_var[None, :]).reshape(-1)
+    msg = np.zeros((c, n_edges))
+    new = np.empty((c, n_edges))
+    q = np.ones((c, n_edges))  # var->factor messages, linear, max 1 per edge (uniform start)
+    q_prev = np.ones((c, n_edges))
+    ex = np.empty((c, n_edges))
+    colmax = np.empty(n_edges)
+    norm = np.empty(n_edges)
+    consts: list[tuple[slice, NDArray[np.float64]]] = []
+    ops: list[tuple[Any, ...]] = []
+    rows_of: list[list[tuple[int, int]]] = []
+    row = 0
+    for b in eng.full_blocks:
+        rows = [(row + k * b.n, row + (k + 1) * b.n) for k in range(b.arity)]
+        rows_of.append(rows)
+        row += b.arity * b.n
+        if b.const_log is not None:
+            consts.append((slice(rows[0][0], rows[0][1]), np.exp(b.const_log).T.copy()))
+            continue
+        qs = [q[:, r0:r1] for r0, r1 in rows]
+        for k in range(b.arity):
+            others = [qs[j] for j in range(b.arity) if j != k]
+            cols = slice(rows[k][0], rows[k][1])
+            if b.shared:
+                mat = np.ascontiguousarray(b.mats[k].T)  # (c, P)
+                if len(others) == 2:
+                    buf = np.empty((c, c, b.n))
+                    ops.append(("pair", others[0][:, None, :], others[1][None, :, :], buf,
+                                buf.reshape(c * c, b.n), mat, cols))
+                else:
+                    ops.append(("shared", others, mat, cols))
+            else:
+                ops.append(("table", others, b.mats[k], cols))
+    beliefs = eng.var_beliefs(np.zeros(eng.n_states))
+    history: list[float] = []
+    change = np.inf
+    it = 0
+    while it < config.max_iter:
+        it += 1
+        for cols, value in consts:
+            new[:, cols] = value
+        for op in ops:
+            if op[0] == "pair":
+                _, qa, qb, buf3, buf2, mat, cols = op
+                np.multiply(qa, qb, out=buf3)
+                new[:, cols] = mat @ buf2
+            elif op[0] == "shared":
+                _, others, mat, cols = op
+                o = others[0]
+                for v in others[1:]:
+                    o = (o[:, None, :] * v[None, :, :]).reshape(-1, o.shape[1])
+                new[:, cols] = mat @ o
+            else:
+                _, others, mats, cols = op
+                o = _outer([v.T for v in others], log=False)  # (n, P)
+                new[:, cols] = np.matmul(mats, o[:, :, None])[:, :, 0].T
+        np.sum(new, axis=0, out=norm)
+        np.maximum(norm, _TINY, out=norm)
+        np.divide(new, norm, out=new)
+        with np.errstate(divide="ignore"):
+            np.log(new, out=new)
+        np.maximum(new, LOG_FLOOR, out=new)
+        if d == 0.0:
+            msg[...] = new
+        else:
+            msg *= d
+            new *= 1.0 - d
+            msg += new
+        svec = np.bincount(flat_index, weights=msg.reshape(-1), minlength=c * n_var)
+        svec = svec.reshape(c, n_var)
+        np.take(svec.reshape(-1), flat_index, out=ex.reshape(-1))
+        ex -= msg
+        np.max(ex, axis=0, out=colmax)
+        np.copyto(q_prev, q)  # the precomputed op views point into q, so q stays one buffer
+        np.subtract(ex, colmax, out=q)
+        np.exp(q, out=q)
+        e = np.exp(svec - svec.max(0))
+        new_beliefs = (e / e.sum(0)).T.reshape(-1)
+        change = float(np.abs(new_beliefs - beliefs).max()) if beliefs.size else 0.0
+        beliefs = new_beliefs
+        if change <= config.tol or it == config.max_iter:
+            for b, rows in zip(eng.full_blocks, rows_of):
+                if b.n:
+                    change = max(change, _factor_belief_change_sm(
+                        b, [q_prev[:, r0:r1] for r0, r1 in rows],
+                        [q[:, r0:r1] for r0, r1 in rows]))
+        history.append(change)
+        if change <= config.tol:
+            break
+    return beliefs, it, change, history
