@@ -1,0 +1,317 @@
+"""Stage 5: GMMs of the target and landmarks -> the next best view (paper, "Search Strategy").
+
+Input: the target's :class:`~slim_fg.location_gmm.LocationGMM`, the landmarks' GMMs and their
+co-occurrence with the target, the robot position, and three world callables (navigation
+distances, clearance, effective region E). Output: :class:`ViewChoice`, the chosen camera pose
+with every candidate's pose, feasibility and utility, and the time spent per stage.
+
+One call = generate candidates on circles around the target components
+(:func:`~slim_fg.view_planning.candidates.generate_view_candidates`), optimise them with gtsam
+and drop infeasible ones (:func:`~slim_fg.view_planning.pose_optimization.optimize_view_poses`),
+get all navigation distances in one call, score with U_DS or U_HS
+(:mod:`~slim_fg.view_planning.utility`) and return the best. If no candidate is feasible the
+circle radius is scaled by each of ``PlannerConfig.fallback_radius_scales`` in turn before
+:class:`NoFeasibleViewError` is raised.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.location_gmm import LocationGMM
+from slim_fg.view_planning.candidates import ViewCandidates, ViewConfig, generate_view_candidates
+from slim_fg.view_planning.geometry import RegionFn, SensorGeometry, camera_poses
+from slim_fg.view_planning.pose_optimization import (
+    ClearanceFn,
+    PoseOptimizationConfig,
+    PoseOptimizationResult,
+    optimize_view_poses,
+)
+from slim_fg.view_planning.utility import (
+    UtilityConfig,
+    direct_search_utility,
+    hybrid_search_utility,
+    landmark_bonus,
+)
+
+__all__ = [
+    "NavDistanceFn",
+    "NoFeasibleViewError",
+    "PlannerConfig",
+    "ViewChoice",
+    "landmark_visibility",
+    "select_next_view",
+]
+
+#: ``goals (n, 2) [m] -> (n,)`` navigation path lengths from the robot's current position [m]
+#: (``inf`` where unreachable), e.g. ``grid.distances_from(robot_xy).at``.
+NavDistanceFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+Method = Literal["hybrid", "direct"]
+
+
+class NoFeasibleViewError(RuntimeError):
+    """No candidate view pose is collision-free, reachable and sees its component mean."""
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Everything :func:`select_next_view` needs besides the beliefs and the world.
+
+    Attributes
+    ----------
+    view : candidate circle (radius, candidates per component, camera height, phase).
+    sensor : field of view and range of the target's size class (for the optimisation).
+    optimization : noise models, margins and solver settings of the gtsam problem.
+    utility : alpha, beta, sigma, d_min_m of U_DS / U_HS.
+    fallback_radius_scales : radius multipliers tried in turn when no candidate is feasible.
+    """
+
+    view: ViewConfig = field(default_factory=ViewConfig)
+    sensor: SensorGeometry = field(default_factory=SensorGeometry)
+    optimization: PoseOptimizationConfig = field(default_factory=PoseOptimizationConfig)
+    utility: UtilityConfig = field(default_factory=UtilityConfig)
+    fallback_radius_scales: tuple[float, ...] = (0.7, 1.5)
+
+    def __post_init__(self) -> None:
+        scales = tuple(float(s) for s in self.fallback_radius_scales)
+        if any(not (np.isfinite(s) and s > 0.0) for s in scales):
+            raise ValueError(f"PlannerConfig.fallback_radius_scales must be > 0, got {scales}")
+        object.__setattr__(self, "fallback_radius_scales", scales)
+
+
+@dataclass(frozen=True)
+class ViewChoice:
+    """The next view and how it was chosen.
+
+    Attributes
+    ----------
+    pose_xyyaw : (3,) chosen camera pose (x [m], y [m], yaw [rad]), world frame.
+    T_world_camera : (4, 4) the same pose as a camera transform (camera looks along +x).
+    utility : its utility.
+    index : its row in ``candidates``.
+    component : the target GMM component it looks at.
+    method : ``'hybrid'`` (U_HS) or ``'direct'`` (U_DS).
+    candidates : all candidates of the final attempt, with optimised poses.
+    optimization : the optimiser's diagnostics for them (clearance, bearing error, ...).
+    feasible : (n,) collision-free, target mean in E, and reachable.
+    nav_distance_m : (n,) navigation distance [m] (inf where not computed or unreachable).
+    landmark_bonus : (n,) ``max CoOccur * omega^j_n * I^j_n`` (0 for ``'direct'``).
+    utilities : (n,) utility per candidate, ``-inf`` where infeasible.
+    radius_m : circle radius of the final attempt [m].
+    timings_s : wall time per stage [s]: candidates, optimization, navigation, landmarks,
+        utility, total.
+    """
+
+    pose_xyyaw: NDArray[np.float64]
+    T_world_camera: NDArray[np.float64]
+    utility: float
+    index: int
+    component: int
+    method: str
+    candidates: ViewCandidates
+    optimization: PoseOptimizationResult
+    feasible: NDArray[np.bool_]
+    nav_distance_m: NDArray[np.float64]
+    landmark_bonus: NDArray[np.float64]
+    utilities: NDArray[np.float64]
+    radius_m: float
+    timings_s: Mapping[str, float]
+
+
+def landmark_visibility(
+    T_world_camera: NDArray[np.float64],
+    landmark_gmms: Mapping[str, LocationGMM],
+    cooccurrence: Mapping[str, float],
+    in_region: RegionFn,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Scores ``CoOccur * omega^j_n`` and indicators ``I^j_n`` for every landmark component.
+
+    Parameters
+    ----------
+    T_world_camera : (n, 4, 4) candidate camera poses.
+    landmark_gmms : landmark name -> its GMM; the name is passed to ``in_region`` as the class.
+    cooccurrence : landmark name -> CoOccur(o, o^j) = 1 - B(R_target,j = Disjoint), in [0, 1].
+    in_region : effective region test ``(T, points (m, 3), class_name) -> bool (m,)``.
+
+    Returns
+    -------
+    score : (L,) ``CoOccur(o, o^j) * omega^j_n``, landmarks in mapping order, components within.
+    visible : (n, L) ``I^j_n`` per candidate (only landmarks with CoOccur > 0 are tested; the
+        others stay False, as their score is 0 anyway).
+    """
+    names = list(landmark_gmms)
+    missing = [name for name in names if name not in cooccurrence]
+    if missing:
+        raise ValueError(f"cooccurrence lacks landmarks {missing}; it has {sorted(cooccurrence)}")
+    co = np.array([float(cooccurrence[name]) for name in names])
+    if np.any(~np.isfinite(co)) or np.any(co < 0.0) or np.any(co > 1.0):
+        raise ValueError(f"cooccurrence values must be in [0, 1], got {dict(zip(names, co))}")
+    sizes = [landmark_gmms[name].n_components for name in names]
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+    score = (
+        np.concatenate([co[j] * landmark_gmms[name].weights for j, name in enumerate(names)])
+        if names
+        else np.zeros(0)
+    )
+    T = np.asarray(T_world_camera, dtype=np.float64).reshape(-1, 4, 4)
+    visible = np.zeros((T.shape[0], int(offsets[-1])), dtype=bool)
+    for j, name in enumerate(names):
+        if co[j] <= 0.0:
+            continue
+        means = landmark_gmms[name].means
+        for k in range(T.shape[0]):
+            visible[k, offsets[j] : offsets[j + 1]] = np.asarray(
+                in_region(T[k], means, name), dtype=bool
+            ).reshape(-1)
+    return score, visible
+
+
+def _check_xy(robot_xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    xy = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
+    if xy.shape != (2,) or not np.all(np.isfinite(xy)):
+        raise ValueError(f"robot_xy must be 2 finite numbers [m], got {robot_xy!r}")
+    return xy
+
+
+def select_next_view(
+    target_gmm: LocationGMM,
+    landmark_gmms: Mapping[str, LocationGMM],
+    cooccurrence: Mapping[str, float],
+    robot_xy: NDArray[np.float64],
+    nav_distance: NavDistanceFn | None,
+    clearance: ClearanceFn,
+    in_region: RegionFn | None,
+    config: PlannerConfig | None = None,
+    *,
+    target_class: str,
+    method: Method = "hybrid",
+    rng: np.random.Generator | None = None,
+) -> ViewChoice:
+    """Choose the next camera view pose for finding the target (one planning step).
+
+    Parameters
+    ----------
+    target_gmm : GMM of the target's location.
+    landmark_gmms : landmark name -> GMM (used by ``'hybrid'`` only; may be empty).
+    cooccurrence : landmark name -> CoOccur(o, o^j) = 1 - B(R_target,j = Disjoint).
+    robot_xy : (2,) robot position [m].
+    nav_distance : all-goals navigation distance from the robot, ``goals (n, 2) -> (n,)`` [m];
+        ``None`` uses the straight-line distance from ``robot_xy``.
+    clearance : world signed distance ``xy (n, 2) -> (n,)`` [m], positive in free space.
+    in_region : effective region ``(T_world_camera, points (n, 3), class_name) -> bool (n,)``;
+        ``None`` uses the frustum of ``config.sensor`` for every class (no occlusion).
+    config : planner settings.
+    target_class : class name of the target (passed to ``in_region``).
+    method : ``'hybrid'`` (U_HS, eq. 7) or ``'direct'`` (U_DS, eq. 6).
+    rng : random generator, needed only when ``config.view.phase_rad`` is None.
+
+    Returns
+    -------
+    ViewChoice
+
+    Raises
+    ------
+    ValueError
+        1. ``method`` is not ``'hybrid'`` or ``'direct'``.
+        2. ``robot_xy`` is not two finite numbers.
+        3. ``cooccurrence`` lacks a landmark of ``landmark_gmms`` or has values outside [0, 1].
+    NoFeasibleViewError
+        No candidate is feasible at the configured radius nor at any fallback radius.
+    """
+    if method not in ("hybrid", "direct"):
+        raise ValueError(f"method must be 'hybrid' or 'direct', got {method!r}")
+    cfg = config if config is not None else PlannerConfig()
+    robot = _check_xy(robot_xy)
+    t_start = time.perf_counter()
+    region: RegionFn = in_region if in_region is not None else cfg.sensor.region_fn()
+
+    def target_region(T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return region(T, points, target_class)
+
+    timings = dict.fromkeys(
+        ("candidates", "optimization", "navigation", "landmarks", "utility"), 0.0
+    )
+    scales = (1.0, *cfg.fallback_radius_scales)
+    for scale in scales:
+        view_cfg = replace(cfg.view, radius_m=cfg.view.radius_m * scale)
+        t0 = time.perf_counter()
+        initial = generate_view_candidates(target_gmm, view_cfg, rng=rng)
+        t1 = time.perf_counter()
+        opt = optimize_view_poses(
+            initial, clearance, cfg.sensor, cfg.optimization, in_region=target_region
+        )
+        t2 = time.perf_counter()
+        candidates = opt.candidates
+        n = len(candidates)
+        feasible = opt.feasible.copy()
+        nav = np.full(n, np.inf)
+        idx = np.flatnonzero(feasible)
+        if idx.size:
+            goals = candidates.poses_xyyaw[idx, :2]
+            if nav_distance is None:
+                nav[idx] = np.linalg.norm(goals - robot, axis=1)
+            else:
+                d = np.asarray(nav_distance(goals), dtype=np.float64).reshape(-1)
+                if d.shape != (idx.size,):
+                    raise ValueError(
+                        f"nav_distance returned shape {d.shape} for {idx.size} goals; expected ({idx.size},)"
+                    )
+                nav[idx] = np.where(np.isnan(d), np.inf, d)
+        feasible &= np.isfinite(nav)
+        idx = np.flatnonzero(feasible)
+        t3 = time.perf_counter()
+        bonus = np.zeros(n)
+        score, visible = np.zeros(0), np.zeros((idx.size, 0), dtype=bool)
+        if method == "hybrid" and idx.size and landmark_gmms:
+            score, visible = landmark_visibility(
+                camera_poses(candidates.poses_xyyaw[idx], candidates.camera_height_m),
+                landmark_gmms,
+                cooccurrence,
+                region,
+            )
+            bonus[idx] = landmark_bonus(score, visible)
+        t4 = time.perf_counter()
+        utilities = np.full(n, -np.inf)
+        if idx.size:
+            w, d = candidates.weight[idx], nav[idx]
+            if method == "hybrid":
+                utilities[idx] = hybrid_search_utility(w, d, score, visible, cfg.utility)
+            else:
+                utilities[idx] = direct_search_utility(w, d, cfg.utility)
+        t5 = time.perf_counter()
+        for key, dt in zip(timings, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
+            timings[key] += dt
+        if idx.size:
+            best = int(np.argmax(utilities))
+            timings["total"] = time.perf_counter() - t_start
+            pose = candidates.poses_xyyaw[best].copy()
+            return ViewChoice(
+                pose_xyyaw=pose,
+                T_world_camera=camera_poses(pose, candidates.camera_height_m),
+                utility=float(utilities[best]),
+                index=best,
+                component=int(candidates.component[best]),
+                method=method,
+                candidates=candidates,
+                optimization=opt,
+                feasible=feasible,
+                nav_distance_m=nav,
+                landmark_bonus=bonus,
+                utilities=utilities,
+                radius_m=float(view_cfg.radius_m),
+                timings_s=MappingProxyType(timings),
+            )
+    raise NoFeasibleViewError(
+        f"no feasible view pose for {target_class!r} around {target_gmm.n_components} component(s) "
+        f"at radii {[round(cfg.view.radius_m * s, 3) for s in scales]} m: every candidate is in "
+        "collision, unreachable, or does not see its component mean; enlarge "
+        "PlannerConfig.fallback_radius_scales or check the clearance and region functions"
+    )
