@@ -1,0 +1,217 @@
+"""Top-down pictures of a scene (matplotlib, Agg backend: no display needed).
+
+Walls dark grey, other obstacles grey, rooms tinted and labelled, furniture as outlined boxes with
+their ids, targets as filled markers at every alternative placement (placement 0 filled, the
+others hollow, joined to it by thin lines), the robot start as an arrow, and a 1 m scale bar.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from slim_fg.io_utils import atomic_write
+from slim_fg.scene.model import Box, Scene
+
+_ROOM_COLOURS = ("#fde9c9", "#d8ecf7", "#dff2d8", "#f3dcef", "#f7f3c6", "#e3e0f7", "#d9f2ee")
+_TARGET_COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2")
+
+
+def _polygon(ax: Any, box: Box, **kwargs: Any) -> None:
+    from matplotlib.patches import Polygon
+
+    ax.add_patch(Polygon(box.footprint_polygon(), closed=True, **kwargs))
+
+
+def render_scene(
+    scene: Scene,
+    out: str | Path,
+    *,
+    dpi: int = 120,
+    show_labels: bool = True,
+    background_map: str | Path | None = None,
+    title: str | None = None,
+) -> Path:
+    """Draw ``scene`` from above and write a PNG atomically.
+
+    Parameters
+    ----------
+    scene : the scene.
+    out : output ``.png`` path.
+    dpi : resolution [dots per inch]; the figure is about 10 inches on its long side.
+    show_labels : write object ids and room names.
+    background_map : optional ROS map_server ``.yaml``; its image is drawn underneath (to check a
+        scene against the map it was made from).
+    title : figure title (default: the scene name).
+
+    Returns
+    -------
+    The path written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrow, Polygon
+
+    lo, hi = scene.bounds_min, scene.bounds_max
+    extent = hi[:2] - lo[:2]
+    scale = 10.0 / max(extent)
+    fig, ax = plt.subplots(
+        figsize=(max(extent[0] * scale, 4.0) + 1.0, max(extent[1] * scale, 4.0) + 0.6)
+    )
+    ax.set_aspect("equal")
+    ax.set_xlim(lo[0] - 0.3, hi[0] + 0.3)
+    ax.set_ylim(lo[1] - 0.6, hi[1] + 0.3)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+
+    if background_map is not None:
+        from slim_fg.scene.occupancy import read_occupancy_map
+
+        grid = read_occupancy_map(background_map)
+        ax.imshow(
+            grid.image,
+            cmap="gray",
+            vmin=0,
+            vmax=255,
+            origin="upper",
+            alpha=0.6,
+            zorder=0,
+            extent=(
+                grid.origin[0],
+                grid.origin[0] + grid.image.shape[1] * grid.resolution,
+                grid.origin[1],
+                grid.origin[1] + grid.image.shape[0] * grid.resolution,
+            ),
+        )
+
+    for k, room in enumerate(scene.rooms):
+        ax.add_patch(
+            Polygon(
+                room.polygon,
+                closed=True,
+                facecolor=_ROOM_COLOURS[k % len(_ROOM_COLOURS)],
+                edgecolor="none",
+                alpha=0.55 if background_map else 1.0,
+                zorder=1,
+            )
+        )
+        if show_labels:
+            cx, cy = room.centroid
+            ax.text(
+                cx,
+                cy,
+                f"{room.class_name}\n({room.id})"
+                if room.id != room.class_name.replace(" ", "_")
+                else room.class_name,
+                ha="center",
+                va="center",
+                fontsize=11,
+                color="#7a6a55",
+                style="italic",
+                alpha=0.9,
+                zorder=2,
+            )
+
+    for obstacle in scene.obstacles:
+        colour = "#3a3a3a" if obstacle.kind in ("wall", "door_frame") else "#9a9a9a"
+        _polygon(ax, obstacle.box, facecolor=colour, edgecolor=colour, linewidth=0.5, zorder=3)
+
+    for obj in scene.landmarks():
+        _polygon(
+            ax,
+            obj.box,
+            facecolor="#c9b79c",
+            edgecolor="#5b4a32",
+            linewidth=0.8,
+            alpha=0.85,
+            zorder=4,
+        )
+        if show_labels:
+            ax.text(
+                obj.box.center[0],
+                obj.box.center[1],
+                obj.id.replace("_", " "),
+                ha="center",
+                va="center",
+                fontsize=6.5,
+                color="#2b2012",
+                zorder=5,
+                clip_on=True,
+            )
+
+    for k, obj in enumerate(scene.targets()):
+        colour = _TARGET_COLOURS[k % len(_TARGET_COLOURS)]
+        centers = np.array([p.center[:2] for p in obj.placements])
+        first = centers[obj.placement_index]
+        for j, c in enumerate(centers):
+            ax.plot(
+                [first[0], c[0]],
+                [first[1], c[1]],
+                color=colour,
+                linewidth=0.6,
+                linestyle=":",
+                zorder=6,
+            )
+            ax.plot(
+                c[0],
+                c[1],
+                marker="*",
+                markersize=12,
+                markerfacecolor=colour if j == obj.placement_index else "white",
+                markeredgecolor=colour,
+                zorder=7,
+                linestyle="none",
+            )
+            if show_labels:
+                ax.annotate(
+                    f"{obj.class_name} {j}",
+                    (c[0], c[1]),
+                    xytext=(5, 5),
+                    textcoords="offset points",
+                    fontsize=7,
+                    color=colour,
+                    zorder=8,
+                    fontweight="bold",
+                )
+
+    x, y, yaw = scene.start_pose
+    length = 0.6
+    ax.add_patch(
+        FancyArrow(
+            x,
+            y,
+            length * np.cos(yaw),
+            length * np.sin(yaw),
+            width=0.08,
+            head_width=0.25,
+            head_length=0.2,
+            color="#111111",
+            zorder=9,
+        )
+    )
+    ax.add_patch(
+        plt.Circle(
+            (x, y), scene.robot.radius_m, fill=False, color="#111111", linewidth=1.0, zorder=9
+        )
+    )
+    if show_labels:
+        ax.annotate(
+            "start", (x, y), xytext=(-8, -14), textcoords="offset points", fontsize=7, zorder=9
+        )
+
+    # scale bar: 1 m (or 5 m for big scenes) at the lower left, below the bounds
+    bar = 1.0 if max(extent) < 25 else 5.0
+    bx, by = lo[0], lo[1] - 0.35
+    ax.plot([bx, bx + bar], [by, by], color="black", linewidth=3, solid_capstyle="butt", zorder=10)
+    ax.text(bx + bar / 2, by + 0.07, f"{bar:g} m", ha="center", va="bottom", fontsize=8, zorder=10)
+    ax.set_title(title if title is not None else f"{scene.name}  ({scene.source})", fontsize=9)
+    fig.tight_layout()
+    target = Path(out)
+    with atomic_write(target, "wb") as handle:
+        fig.savefig(handle, format="png", dpi=dpi)
+    plt.close(fig)
+    return target

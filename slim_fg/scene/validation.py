@@ -1,0 +1,373 @@
+"""Plausibility checks on a :class:`~slim_fg.scene.model.Scene` (pure numpy + scipy, no open3d).
+
+Each check returns a list of problems ``(field, message)``; :func:`validate_scene` turns the first
+ones into a :class:`~slim_fg.errors.SceneError` naming the file and field. The checks:
+
+* everything inside the bounds;
+* furniture (non-target objects and target placements) not overlapping walls / door frames;
+* target placements resting on their support (top face within :data:`SUPPORT_TOLERANCE_M`);
+* the robot's start pose collision-free (base disk against every box that reaches below the
+  robot's height);
+* every target placement visible from some reachable, collision-free robot position: a cell of a
+  navigation grid connected to the start, within the class's effective range, with a clear line
+  of sight from the camera to the object's centre (field of view ignored: the camera can turn and
+  tilt).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from slim_fg.scene.model import Box, Scene, SceneObject
+from slim_fg.vocabulary import Vocabulary, load_vocabulary
+
+#: Boxes may poke this far out of the bounds or into a wall before it counts [m]
+#: (imported scenes have centimetre-level slop).
+OVERLAP_TOLERANCE_M = 0.05
+#: A placement's bottom may sit this far from its support's top face [m].
+SUPPORT_TOLERANCE_M = 0.05
+#: Cell size of the coarse grid used for the start-pose connectivity and visibility checks [m].
+CHECK_GRID_M = 0.1
+#: Obstacle kinds that count as walls for the overlap check.
+WALL_KINDS = ("wall", "door_frame")
+
+Problem = tuple[str, str]
+
+
+@dataclass(frozen=True)
+class FreeSpace:
+    """A coarse 2-D grid of the positions the robot base can occupy.
+
+    Attributes
+    ----------
+    origin : (2,) xy of cell (0, 0)'s centre [m].
+    resolution : cell size [m].
+    free : (nx, ny) bool, True where the base disk touches no blocking box.
+    reachable : (nx, ny) bool, free cells connected to the start cell (all False if the start is
+        not free).
+    """
+
+    origin: NDArray[np.float64]
+    resolution: float
+    free: NDArray[np.bool_]
+    reachable: NDArray[np.bool_]
+
+    def cell_centers(self, mask: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """(m, 2) xy centres of the cells where ``mask`` is True [m]."""
+        idx = np.argwhere(mask)
+        return np.asarray(self.origin + idx * self.resolution)
+
+
+def _sat_penetration(a: Box, b: Box) -> float:
+    """Penetration depth of two upright boxes [m] (<= 0 when they do not overlap).
+
+    Separating-axis test on the two footprints (4 axes) and the z intervals; the result is the
+    smallest overlap over all axes.
+    """
+    overlaps = []
+    for axis_yaw in (a.yaw, a.yaw + np.pi / 2, b.yaw, b.yaw + np.pi / 2):
+        axis = np.array([np.cos(axis_yaw), np.sin(axis_yaw)])
+        pa = a.footprint_polygon() @ axis
+        pb = b.footprint_polygon() @ axis
+        overlaps.append(min(pa.max(), pb.max()) - max(pa.min(), pb.min()))
+    overlaps.append(min(a.z_max, b.z_max) - max(a.z_min, b.z_min))
+    return float(min(overlaps))
+
+
+def _point_box_distance_2d(xy: NDArray[np.float64], boxes: list[Box]) -> NDArray[np.float64]:
+    """(n, b) distance in xy from each point to each box footprint [m] (0 inside)."""
+    if not boxes:
+        return np.full((xy.shape[0], 0), np.inf)
+    centers = np.array([b.center[:2] for b in boxes])  # (b, 2)
+    half = np.array([b.size[:2] / 2 for b in boxes])  # (b, 2)
+    yaws = np.array([b.yaw for b in boxes])
+    c, s = np.cos(yaws), np.sin(yaws)
+    d = xy[:, None, :] - centers[None, :, :]  # (n, b, 2)
+    local_x = d[..., 0] * c + d[..., 1] * s
+    local_y = -d[..., 0] * s + d[..., 1] * c
+    ex = np.maximum(np.abs(local_x) - half[:, 0], 0.0)
+    ey = np.maximum(np.abs(local_y) - half[:, 1], 0.0)
+    return np.asarray(np.hypot(ex, ey))
+
+
+def segments_hit_boxes(
+    starts: NDArray[np.float64], ends: NDArray[np.float64], boxes: list[Box]
+) -> NDArray[np.bool_]:
+    """Which segments pass through at least one box (slab test, vectorised).
+
+    Parameters
+    ----------
+    starts, ends : (n, 3) segment end points [m].
+    boxes : upright boxes.
+
+    Returns
+    -------
+    (n,) bool, True if the open segment meets a box.
+    """
+    n = starts.shape[0]
+    if not boxes or n == 0:
+        return np.zeros(n, dtype=bool)
+    centers = np.array([b.center for b in boxes])  # (b, 3)
+    half = np.array([b.size / 2 for b in boxes])
+    yaws = np.array([b.yaw for b in boxes])
+    c, s = np.cos(yaws), np.sin(yaws)
+
+    def local(points: NDArray[np.float64]) -> NDArray[np.float64]:
+        d = points[:, None, :] - centers[None, :, :]  # (n, b, 3)
+        return np.stack(
+            [d[..., 0] * c + d[..., 1] * s, -d[..., 0] * s + d[..., 1] * c, d[..., 2]], axis=-1
+        )
+
+    p0 = local(starts)
+    direction = local(ends) - p0  # (n, b, 3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (-half[None] - p0) / direction
+        t2 = (half[None] - p0) / direction
+    t_lo = np.where(
+        direction == 0.0, np.where(np.abs(p0) <= half[None], -np.inf, np.inf), np.minimum(t1, t2)
+    )
+    t_hi = np.where(
+        direction == 0.0, np.where(np.abs(p0) <= half[None], np.inf, -np.inf), np.maximum(t1, t2)
+    )
+    t_enter = np.maximum(t_lo.max(axis=-1), 0.0)
+    t_exit = np.minimum(t_hi.min(axis=-1), 1.0)
+    return np.asarray(np.any(t_enter < t_exit - 1e-9, axis=1))
+
+
+def blocking_boxes(scene: Scene) -> list[Box]:
+    """Static boxes that block the robot base (bottom below the robot's height)."""
+    return [b for b in scene.static_boxes() if b.z_min < scene.robot.height_m]
+
+
+def free_space(scene: Scene, resolution: float = CHECK_GRID_M) -> FreeSpace:
+    """Rasterise blocking boxes, inflate by the robot radius and flood-fill from the start.
+
+    Parameters
+    ----------
+    scene : the scene.
+    resolution : cell size [m].
+
+    Returns
+    -------
+    FreeSpace
+    """
+    lo, hi = scene.bounds_min[:2], scene.bounds_max[:2]
+    shape = np.maximum(np.ceil((hi - lo) / resolution).astype(int), 1)
+    origin = lo + resolution / 2
+    occupied = np.zeros(tuple(shape), dtype=bool)
+    for box in blocking_boxes(scene):  # loop over boxes (tens to hundreds), cells vectorised
+        bmin, bmax = box.aabb()
+        i0, j0 = np.maximum(np.floor((bmin[:2] - lo) / resolution).astype(int), 0)
+        i1, j1 = np.minimum(np.ceil((bmax[:2] - lo) / resolution).astype(int), shape)
+        if i1 <= i0 or j1 <= j0:
+            continue
+        ii, jj = np.meshgrid(np.arange(i0, i1), np.arange(j0, j1), indexing="ij")
+        xy = origin + np.stack([ii.ravel(), jj.ravel()], axis=1) * resolution
+        pts = np.column_stack([xy, np.full(len(xy), box.center[2])])
+        inside = box.contains(pts, margin=resolution / 2)
+        occupied[ii.ravel()[inside], jj.ravel()[inside]] = True
+    # distance from each free cell centre to the nearest occupied cell centre, minus half a cell
+    clearance = ndimage.distance_transform_edt(~occupied) * resolution - resolution / 2
+    free = clearance >= scene.robot.radius_m
+    # the bounds themselves are walls
+    border = np.zeros_like(free)
+    margin_cells = int(np.ceil(scene.robot.radius_m / resolution))
+    border[margin_cells : shape[0] - margin_cells, margin_cells : shape[1] - margin_cells] = True
+    free &= border
+    start = np.floor((np.array(scene.start_pose[:2]) - lo) / resolution).astype(int)
+    reachable = np.zeros_like(free)
+    if np.all(start >= 0) and np.all(start < shape) and free[start[0], start[1]]:
+        labels, _ = ndimage.label(free)
+        reachable = labels == labels[start[0], start[1]]
+    return FreeSpace(origin=origin, resolution=resolution, free=free, reachable=reachable)
+
+
+def check_bounds(scene: Scene) -> list[Problem]:
+    """Obstacles, objects, placements and rooms inside the bounds."""
+    problems: list[Problem] = []
+    tol = OVERLAP_TOLERANCE_M
+
+    def outside(corners: NDArray[np.float64]) -> bool:
+        return not bool(np.all(scene.in_bounds(corners, margin=tol)))
+
+    for i, obstacle in enumerate(scene.obstacles):
+        if outside(obstacle.box.corners()):
+            problems.append((f"obstacles[{i}] ({obstacle.id})", "box lies outside the bounds"))
+    for i, obj in enumerate(scene.objects):
+        boxes = [obj.box] + [obj.box.moved_to(p.center, p.yaw) for p in obj.placements]
+        for k, box in enumerate(boxes):
+            if outside(box.corners()):
+                where = f"objects[{i}] ({obj.id})" + (f".placements[{k - 1}]" if k else "")
+                lo, hi = box.aabb()
+                problems.append(
+                    (
+                        where,
+                        f"box [{_fmt(lo)}]..[{_fmt(hi)}] lies outside the bounds "
+                        f"[{_fmt(scene.bounds_min)}]..[{_fmt(scene.bounds_max)}]",
+                    )
+                )
+    for i, room in enumerate(scene.rooms):
+        if outside(
+            np.column_stack([room.polygon, np.full(len(room.polygon), scene.bounds_min[2])])
+        ):
+            problems.append((f"rooms[{i}] ({room.id})", "polygon lies outside the bounds"))
+    x, y, _ = scene.start_pose
+    if not bool(scene.in_bounds(np.array([[x, y]]))[0]):
+        problems.append(("start_pose", f"({x:g}, {y:g}) lies outside the bounds"))
+    return problems
+
+
+def check_wall_overlaps(scene: Scene) -> list[Problem]:
+    """Furniture and target placements must not cut into walls or door frames."""
+    problems: list[Problem] = []
+    walls = [o for o in scene.obstacles if o.kind in WALL_KINDS]
+    for i, obj in enumerate(scene.objects):
+        boxes = [(f"objects[{i}] ({obj.id})", obj.box)]
+        boxes += [
+            (f"objects[{i}] ({obj.id}).placements[{k}]", obj.box.moved_to(p.center, p.yaw))
+            for k, p in enumerate(obj.placements)
+        ]
+        for where, box in boxes:
+            for wall in walls:
+                depth = _sat_penetration(box, wall.box)
+                if depth > OVERLAP_TOLERANCE_M:
+                    problems.append((where, f"overlaps wall {wall.id!r} by {depth:.2f} m"))
+                    break
+    return problems
+
+
+def check_supports(scene: Scene) -> list[Problem]:
+    """Each placement with a support rests on (or in) that support."""
+    problems: list[Problem] = []
+    by_id = {o.id: o.box for o in scene.objects}
+    by_id.update({o.id: o.box for o in scene.obstacles})
+    for i, obj in enumerate(scene.objects):
+        entries: list[tuple[str, str | None, Box]] = [
+            (f"objects[{i}] ({obj.id})", obj.support, obj.box)
+        ]
+        entries += [
+            (
+                f"objects[{i}] ({obj.id}).placements[{k}]",
+                p.support,
+                obj.box.moved_to(p.center, p.yaw),
+            )
+            for k, p in enumerate(obj.placements)
+        ]
+        for where, support_id, box in entries:
+            if support_id is None:
+                continue
+            support = by_id.get(support_id)
+            if support is None:
+                problems.append(
+                    (f"{where}.support", f"no object or obstacle with id {support_id!r}")
+                )
+                continue
+            on_top = abs(box.z_min - support.z_max) <= SUPPORT_TOLERANCE_M
+            inside = support.z_min - SUPPORT_TOLERANCE_M <= box.z_min <= support.z_max
+            over = bool(
+                support.contains(
+                    np.array([[*box.center[:2], support.center[2]]]), margin=SUPPORT_TOLERANCE_M
+                )[0]
+            )
+            if not over or not (on_top or inside):
+                problems.append(
+                    (
+                        f"{where}.support",
+                        f"bottom at z={box.z_min:.3f} m, centre ({box.center[0]:.3f}, {box.center[1]:.3f}) "
+                        f"does not rest on {support_id!r} (top z={support.z_max:.3f} m)",
+                    )
+                )
+    return problems
+
+
+def check_start_pose(scene: Scene) -> list[Problem]:
+    """The robot base disk at the start pose touches no blocking box."""
+    x, y, _ = scene.start_pose
+    boxes = blocking_boxes(scene)
+    ids = [
+        i
+        for i, b in zip(scene.static_box_ids(), scene.static_boxes(), strict=True)
+        if b.z_min < scene.robot.height_m
+    ]
+    if not boxes:
+        return []
+    distance = _point_box_distance_2d(np.array([[x, y]]), boxes)[0]
+    hit = np.flatnonzero(distance < scene.robot.radius_m)
+    if hit.size:
+        names = ", ".join(repr(ids[k]) for k in hit[:3])
+        return [
+            (
+                "start_pose",
+                f"robot (radius {scene.robot.radius_m:g} m) at ({x:g}, {y:g}) "
+                f"collides with {names}",
+            )
+        ]
+    return []
+
+
+def target_view_positions(
+    scene: Scene, obj: SceneObject, space: FreeSpace, vocabulary: Vocabulary
+) -> list[NDArray[np.float64]]:
+    """For each placement of ``obj``: (m, 2) reachable robot positions that can see it [m]."""
+    size_class = vocabulary.get(obj.class_name).size_class
+    reach = scene.sensor.range_for(size_class)
+    cam_h = scene.sensor.camera_height_m
+    cells = space.cell_centers(space.reachable)
+    ids = scene.static_box_ids()
+    result = []
+    for k, placement in enumerate(obj.placements):
+        del k
+        target = placement.center
+        d = np.hypot(cells[:, 0] - target[0], cells[:, 1] - target[1])
+        dist3 = np.hypot(d, cam_h - target[2])
+        near = cells[(dist3 <= reach) & (dist3 >= scene.sensor.min_range_m)]
+        occluders = [
+            b for b, i in zip(scene.static_boxes(), ids, strict=True) if i != placement.support
+        ]
+        starts = np.column_stack([near, np.full(len(near), cam_h)])
+        ends = np.repeat(target[None, :], len(near), axis=0)
+        blocked = segments_hit_boxes(starts, ends, occluders)
+        result.append(near[~blocked])
+    return result
+
+
+def check_targets_visible(scene: Scene, vocabulary: Vocabulary | None = None) -> list[Problem]:
+    """Every target placement is visible from some reachable robot position."""
+    vocab = vocabulary or load_vocabulary()
+    targets = [(i, o) for i, o in enumerate(scene.objects) if o.is_target]
+    if not targets:
+        return []
+    space = free_space(scene)
+    if not space.reachable.any():
+        return [("start_pose", "the start pose is not in free space; no position is reachable")]
+    problems: list[Problem] = []
+    for i, obj in targets:
+        for k, seen_from in enumerate(target_view_positions(scene, obj, space, vocab)):
+            if len(seen_from) == 0:
+                c = obj.placements[k].center
+                problems.append(
+                    (
+                        f"objects[{i}] ({obj.id}).placements[{k}]",
+                        f"no reachable robot position sees the target at ({_fmt(c)}) "
+                        f"within {scene.sensor.range_for(vocab.get(obj.class_name).size_class):g} m",
+                    )
+                )
+    return problems
+
+
+def scene_problems(scene: Scene, vocabulary: Vocabulary | None = None) -> list[Problem]:
+    """All problems found by the checks above, in order: bounds, walls, supports, start, targets."""
+    problems = check_bounds(scene) + check_wall_overlaps(scene) + check_supports(scene)
+    start = check_start_pose(scene)
+    problems += start
+    if not start:
+        problems += check_targets_visible(scene, vocabulary)
+    return problems
+
+
+def _fmt(values: NDArray[np.float64]) -> str:
+    return ", ".join(f"{v:.2f}" for v in np.asarray(values).ravel())
