@@ -1,0 +1,235 @@
+"""Build a knowledge base: corpora -> (chunked, optionally parallel) counts -> scores -> KB.
+
+Input: corpus files (:mod:`slim_fg.knowledge_base.corpus`), a vocabulary and a
+:class:`~slim_fg.knowledge_base.relation_counts.KnowledgeConfig`. Output: a
+:class:`~slim_fg.knowledge_base.store.KnowledgeBase` with full provenance.
+
+Records are cut into chunks of :data:`CHUNK_RECORDS`, each chunk is mined on its own (in this
+process for ``jobs=1``, in ``jobs`` worker processes otherwise) and the chunk counts are merged
+in file order, so every ``jobs`` gives the same counts and the same KB bytes.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from itertools import islice
+from pathlib import Path
+from typing import Any
+
+from slim_fg.errors import CorpusError, KnowledgeBaseError
+from slim_fg.knowledge_base.corpus import CorpusReader, CorpusSpec, file_sha256, open_corpus
+from slim_fg.knowledge_base.relation_counts import (
+    KnowledgeConfig,
+    MinedCounts,
+    PhraseMatcher,
+    mine_captions,
+    mine_conceptnet,
+    mine_query_counts,
+    score_relations,
+)
+from slim_fg.knowledge_base.store import KnowledgeBase, tool_version
+from slim_fg.paths import knowledge_dir
+from slim_fg.vocabulary import Vocabulary, load_vocabulary
+
+#: Records per mining chunk (fixed, so that chunking never depends on ``jobs``).
+CHUNK_RECORDS = 16384
+_MAX_JOBS = 64
+
+ProgressCallback = Callable[[int], None]
+
+
+def bundled_corpus_dir() -> Path:
+    """The folder of the bundled corpus (``knowledge/corpus``)."""
+    return knowledge_dir() / "corpus"
+
+
+def bundled_corpora() -> list[Path]:
+    """The bundled corpus files (``knowledge/corpus/*.gz``), sorted by name.
+
+    Raises
+    ------
+    CorpusError
+        If the folder holds no corpus file.
+    """
+    folder = bundled_corpus_dir()
+    files = sorted(p for p in folder.glob("*.gz") if p.is_file()) if folder.is_dir() else []
+    if not files:
+        raise CorpusError(f"{folder}: no bundled corpus files (*.gz) found")
+    return files
+
+
+# --------------------------------------------------------------------------- workers
+_WORKER: dict[str, Any] = {}
+
+
+def _init_worker(matcher: PhraseMatcher, vocabulary: Vocabulary) -> None:
+    _WORKER["matcher"] = matcher
+    _WORKER["vocabulary"] = vocabulary
+
+
+def _mine_chunk(kind: str, chunk: list[Any]) -> MinedCounts:
+    return _mine(kind, chunk, _WORKER["matcher"], _WORKER["vocabulary"])
+
+
+def _mine(kind: str, chunk: list[Any], matcher: PhraseMatcher, vocabulary: Vocabulary) -> MinedCounts:
+    if kind == "captions":
+        return mine_captions(matcher, chunk)
+    if kind == "query-counts":
+        return mine_query_counts(matcher, chunk)
+    return mine_conceptnet(vocabulary, chunk)
+
+
+def _chunks(records: Iterator[Any]) -> Iterator[list[Any]]:
+    while True:
+        chunk = list(islice(records, CHUNK_RECORDS))
+        if not chunk:
+            return
+        yield chunk
+
+
+def _mine_reader(
+    reader: CorpusReader,
+    matcher: PhraseMatcher,
+    vocabulary: Vocabulary,
+    pool: ProcessPoolExecutor | None,
+    jobs: int,
+    progress: ProgressCallback | None,
+) -> MinedCounts:
+    total = MinedCounts()
+    kind = reader.kind
+    if pool is None or kind == "conceptnet":
+        for chunk in _chunks(reader.records()):
+            total.merge(_mine(kind, chunk, matcher, vocabulary))
+            if progress is not None:
+                progress(len(chunk))
+        return total
+    pending: deque[tuple[Future[MinedCounts], int]] = deque()
+    for chunk in _chunks(reader.records()):
+        pending.append((pool.submit(_mine_chunk, kind, chunk), len(chunk)))
+        while len(pending) > 2 * jobs:
+            future, n = pending.popleft()
+            total.merge(future.result())
+            if progress is not None:
+                progress(n)
+    while pending:
+        future, n = pending.popleft()
+        total.merge(future.result())
+        if progress is not None:
+            progress(n)
+    return total
+
+
+def _as_spec(item: str | Path | CorpusSpec, fmt: str | None, text_column: str | None) -> CorpusSpec:
+    if isinstance(item, CorpusSpec):
+        return item
+    return CorpusSpec(Path(item), fmt, text_column)
+
+
+def build_knowledge_base(
+    corpora: Sequence[str | Path | CorpusSpec],
+    *,
+    vocabulary: Vocabulary | str | Path | None = None,
+    config: KnowledgeConfig = KnowledgeConfig(),  # noqa: B008 - frozen, immutable default
+    jobs: int = 1,
+    format: str | None = None,
+    text_column: str | None = None,
+    skip_bad_lines: bool = False,
+    name: str = "default",
+    progress: ProgressCallback | None = None,
+) -> KnowledgeBase:
+    """Mine ``corpora`` and return the knowledge base.
+
+    Parameters
+    ----------
+    corpora : corpus files (or :class:`CorpusSpec` with a per-file format / text column).
+    vocabulary : a :class:`Vocabulary`, a vocabulary file, or ``None`` for the bundled one.
+    config : mining and smoothing settings.
+    jobs : worker processes for caption and query-count corpora (1 = this process only); the
+        result does not depend on it.
+    format, text_column : applied to every plain path in ``corpora`` (``None`` = detect / default).
+    skip_bad_lines : skip and count malformed lines instead of raising.
+    name : the KB's name.
+    progress : called with the number of records after each chunk.
+
+    Raises
+    ------
+    CorpusError
+        If a corpus is unreadable, binary, empty or has a malformed line.
+    VocabularyError
+        If the vocabulary file is malformed.
+    KnowledgeBaseError
+        If ``jobs`` or the corpus list is invalid.
+    """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= _MAX_JOBS:
+        raise KnowledgeBaseError(f"jobs must be an integer in [1, {_MAX_JOBS}], got {jobs!r}")
+    if not corpora:
+        raise CorpusError("no corpus given (pass at least one corpus file)")
+    vocab = vocabulary if isinstance(vocabulary, Vocabulary) else load_vocabulary(vocabulary)
+    specs = [_as_spec(c, format, text_column) for c in corpora]
+    # Open every corpus first, so that a bad file fails before any mining.
+    readers = [open_corpus(spec, skip_bad_lines=skip_bad_lines) for spec in specs]
+    matcher = PhraseMatcher.build(vocab.classes, max_gap=config.max_gap_words)
+    total = MinedCounts()
+    corpus_info = []
+    pool: ProcessPoolExecutor | None = None
+    try:
+        if jobs > 1:
+            pool = ProcessPoolExecutor(
+                max_workers=jobs,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_init_worker,
+                initargs=(matcher, vocab),
+            )
+        for reader in readers:
+            total.merge(_mine_reader(reader, matcher, vocab, pool, jobs, progress))
+            corpus_info.append(
+                {
+                    "file": reader.path.name,
+                    "format": reader.format,
+                    "sha256": file_sha256(reader.path),
+                    "lines_read": reader.stats.lines_read,
+                    "lines_skipped": reader.stats.lines_skipped,
+                    "records": reader.stats.records,
+                }
+            )
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    scores = score_relations(total, vocab, config)
+    provenance = {
+        "tool": "slim-fg",
+        "tool_version": tool_version(),
+        "captions": total.captions,
+        "corpora": corpus_info,
+    }
+    return KnowledgeBase(
+        name=name,
+        vocabulary=vocab,
+        counts_array=scores.counts,
+        frequencies_array=scores.frequencies,
+        distribution_array=scores.distribution,
+        support_array=scores.support,
+        mentions=scores.mentions,
+        denominators=scores.denominators,
+        config=config.to_dict(),
+        provenance=provenance,
+        vocabulary_sha256=vocab.sha256,
+    )
+
+
+def iter_records(paths: Iterable[str | Path], **kwargs: Any) -> Iterator[Any]:
+    """All records of ``paths`` in order (a convenience for tools and tests)."""
+    for path in paths:
+        yield from open_corpus(path, **kwargs).records()
+
+
+__all__ = [
+    "CHUNK_RECORDS",
+    "build_knowledge_base",
+    "bundled_corpora",
+    "bundled_corpus_dir",
+    "iter_records",
+]

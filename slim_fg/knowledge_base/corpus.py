@@ -1,0 +1,455 @@
+"""Streaming, gzip-aware corpus readers: the first step of corpus -> counts -> knowledge base.
+
+Input: one corpus file in any of :data:`CORPUS_FORMATS` (plain or gzip-compressed). Output: a
+stream of records, in file order, of one of three kinds (:data:`FORMAT_KIND`):
+
+``"captions"``
+    ``str`` captions (COCO caption JSON, CSV, TSV, plain text).
+``"query-counts"``
+    ``(query, count)`` pairs from a search-engine style cache (``query<TAB>count``); the paper's
+    frequency #"cup on the table" / #"on the table" is read from such counts directly.
+``"conceptnet"``
+    ``(start, end, weight)`` triples of English ConceptNet ``AtLocation`` edges
+    (``/c/en/x<TAB>/c/en/y<TAB>weight``), the concepts as plain phrases (``"coffee maker"``).
+
+Bad input raises :class:`~slim_fg.errors.CorpusError` naming ``file`` or ``file:line``: an
+unreadable, binary, corrupt-gzip or empty file always; a malformed line unless
+``skip_bad_lines=True``, in which case the line is skipped and counted in :class:`ReadStats`.
+Every file is read line by line, except COCO JSON, which is one JSON document and is parsed whole.
+"""
+
+from __future__ import annotations
+
+import csv
+import gzip
+import hashlib
+import json
+import math
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any, Literal
+
+from slim_fg.errors import CorpusError
+
+CorpusKind = Literal["captions", "query-counts", "conceptnet"]
+
+#: Every format name accepted by ``--format``.
+CORPUS_FORMATS: tuple[str, ...] = ("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet")
+
+#: What kind of records each format yields.
+FORMAT_KIND: dict[str, CorpusKind] = {
+    "coco-json": "captions",
+    "csv": "captions",
+    "tsv": "captions",
+    "text": "captions",
+    "query-counts": "query-counts",
+    "conceptnet": "conceptnet",
+}
+
+#: Column names tried, in order, when a CSV corpus is read without ``text_column``.
+DEFAULT_TEXT_COLUMNS: tuple[str, ...] = ("caption", "text")
+
+_HEAD_BYTES = 65536
+_MAX_BAD_EXAMPLES = 5
+csv.field_size_limit(1 << 24)
+
+
+@dataclass(frozen=True)
+class CorpusSpec:
+    """One corpus file and how to read it.
+
+    Attributes
+    ----------
+    path : the file (``.gz`` or plain).
+    format : one of :data:`CORPUS_FORMATS`, or ``None`` to detect it from the file.
+    text_column : CSV column holding the caption; ``None`` tries :data:`DEFAULT_TEXT_COLUMNS`.
+    """
+
+    path: Path
+    format: str | None = None
+    text_column: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", Path(self.path))
+        if self.format is not None and self.format not in CORPUS_FORMATS:
+            raise CorpusError(
+                f"{self.path}: unknown corpus format {self.format!r}; "
+                f"expected one of {', '.join(CORPUS_FORMATS)}"
+            )
+
+
+@dataclass
+class ReadStats:
+    """What reading one corpus file did (filled in while its records stream).
+
+    Attributes
+    ----------
+    lines_read : physical lines (JSON: annotation entries) read.
+    lines_skipped : malformed lines skipped (only with ``skip_bad_lines``).
+    records : records yielded.
+    bad_examples : the first few ``file:line: reason`` messages of skipped lines.
+    """
+
+    lines_read: int = 0
+    lines_skipped: int = 0
+    records: int = 0
+    bad_examples: list[str] = field(default_factory=list)
+
+
+def _open_binary(path: Path) -> IO[bytes]:
+    try:
+        handle: IO[bytes] = open(path, "rb")
+        magic = handle.read(2)
+        handle.seek(0)
+    except OSError as exc:
+        raise CorpusError(f"{path}: cannot read corpus ({exc.strerror or exc})") from exc
+    if magic == b"\x1f\x8b":
+        handle.close()
+        return gzip.open(path, "rb")  # type: ignore[return-value]
+    return handle
+
+
+def _read_head(path: Path) -> bytes:
+    """The first :data:`_HEAD_BYTES` bytes of the (decompressed) file."""
+    try:
+        with _open_binary(path) as handle:
+            return handle.read(_HEAD_BYTES)
+    except (OSError, EOFError, zlib.error) as exc:
+        raise CorpusError(f"{path}: corrupt or unreadable gzip data ({exc})") from exc
+
+
+def _check_text_head(path: Path, head: bytes) -> str:
+    if not head.strip():
+        raise CorpusError(f"{path}: empty corpus file (no text)")
+    if b"\x00" in head:
+        raise CorpusError(f"{path}: binary file (NUL bytes), not a text corpus")
+    try:
+        return head.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        # A multi-byte character cut at the end of the head is fine.
+        if len(head) == _HEAD_BYTES and exc.start >= len(head) - 3:
+            return head[: exc.start].decode("utf-8")
+        raise CorpusError(
+            f"{path}: binary or non-UTF-8 file (bad byte at offset {exc.start}), not a text corpus"
+        ) from exc
+
+
+def _is_number(text: str) -> bool:
+    try:
+        value = float(text)
+    except ValueError:
+        return False
+    return math.isfinite(value)
+
+
+def _stem_suffix(path: Path) -> str:
+    suffixes = [s.lower() for s in path.suffixes]
+    if suffixes and suffixes[-1] == ".gz":
+        suffixes = suffixes[:-1]
+    return suffixes[-1] if suffixes else ""
+
+
+def detect_format(path: str | Path, text_column: str | None = None) -> str:
+    """Guess the format of a corpus file from its name and first lines.
+
+    Rules, in order: ``.json`` or a first character ``{``/``[`` -> ``coco-json``; a first line
+    ``/c/..<TAB>/c/..<TAB>weight`` -> ``conceptnet``; ``text<TAB>number`` (or the header
+    ``query<TAB>count``) -> ``query-counts``; ``.csv``, or a comma-separated header naming the
+    text column -> ``csv``; any other line with a tab -> ``tsv``; else ``text``.
+
+    Raises
+    ------
+    CorpusError
+        If the file cannot be read, is empty or is binary.
+    """
+    path = Path(path)
+    text = _check_text_head(path, _read_head(path))
+    stripped = text.lstrip("\ufeff \t\r\n")
+    suffix = _stem_suffix(path)
+    if suffix == ".json" or stripped[:1] in ("{", "["):
+        return "coco-json"
+    first = stripped.splitlines()[0] if stripped else ""
+    fields = first.split("\t")
+    if len(fields) == 3 and fields[0].startswith("/c/") and fields[1].startswith("/c/"):
+        return "conceptnet"
+    if len(fields) == 2 and (
+        _is_number(fields[1].strip()) or [f.strip().lower() for f in fields] == ["query", "count"]
+    ):
+        return "query-counts"
+    if suffix in (".csv", ".tsv") and text_column is not None:
+        return "csv"
+    if suffix == ".csv":
+        return "csv"
+    wanted = {text_column.lower()} if text_column else set(DEFAULT_TEXT_COLUMNS)
+    delimiter = "\t" if "\t" in first else ","
+    header = next(csv.reader([first], delimiter=delimiter), [])
+    if len(header) > 1 and wanted & {h.strip().lower() for h in header}:
+        return "csv"
+    if text_column is not None:
+        raise CorpusError(
+            f"{path}:1: --text-column {text_column!r} given but the first line is not a CSV header "
+            f"with that column (got {first[:80]!r})"
+        )
+    if len(fields) > 1:
+        return "tsv"
+    return "text"
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of the file's bytes as stored (compressed bytes for ``.gz``)."""
+    digest = hashlib.sha256()
+    try:
+        with open(path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+    except OSError as exc:
+        raise CorpusError(f"{path}: cannot read corpus ({exc.strerror or exc})") from exc
+    return digest.hexdigest()
+
+
+class CorpusReader:
+    """Streams the records of one corpus file (see the module docstring for the kinds).
+
+    Parameters
+    ----------
+    spec : the file, its format (``None`` = detect) and CSV text column.
+    skip_bad_lines : skip and count malformed lines instead of raising.
+
+    Attributes
+    ----------
+    path, format, kind, stats : the file, the resolved format, its record kind, and the
+        :class:`ReadStats` filled in as :meth:`records` is consumed.
+    """
+
+    def __init__(self, spec: CorpusSpec, *, skip_bad_lines: bool = False) -> None:
+        self.spec = spec
+        self.path = spec.path
+        self.skip_bad_lines = skip_bad_lines
+        head_text = _check_text_head(self.path, _read_head(self.path))
+        del head_text
+        self.format = spec.format or detect_format(self.path, spec.text_column)
+        if spec.text_column is not None and self.format != "csv":
+            raise CorpusError(
+                f"{self.path}: --text-column applies to CSV corpora only (format is {self.format})"
+            )
+        self.kind: CorpusKind = FORMAT_KIND[self.format]
+        self.stats = ReadStats()
+
+    # ----------------------------------------------------------------- helpers
+    def _bad(self, where: str, reason: str) -> None:
+        message = f"{self.path}:{where}: {reason}"
+        if not self.skip_bad_lines:
+            raise CorpusError(message + " (use --skip-bad-lines to skip such lines)")
+        self.stats.lines_skipped += 1
+        if len(self.stats.bad_examples) < _MAX_BAD_EXAMPLES:
+            self.stats.bad_examples.append(message)
+
+    def _lines(self, keep_newline: bool = False) -> Iterator[tuple[int, str]]:
+        """(line number, decoded line) for every physical line; bad bytes -> bad line."""
+        handle = _open_binary(self.path)
+        lineno = 0
+        try:
+            for raw in handle:
+                lineno += 1
+                self.stats.lines_read += 1
+                if b"\x00" in raw:
+                    self._bad(str(lineno), "NUL byte (binary data)")
+                    continue
+                try:
+                    line = raw.decode("utf-8")
+                except UnicodeDecodeError as exc:
+                    self._bad(str(lineno), f"not valid UTF-8 ({exc.reason} at byte {exc.start})")
+                    continue
+                if lineno == 1 and line.startswith("\ufeff"):
+                    line = line[1:]
+                yield lineno, (line if keep_newline else line.rstrip("\r\n"))
+        except (OSError, EOFError, zlib.error) as exc:
+            raise CorpusError(f"{self.path}:{lineno + 1}: corrupt or truncated data ({exc})") from exc
+        finally:
+            handle.close()
+
+    # ----------------------------------------------------------------- records
+    def records(self) -> Iterator[Any]:
+        """Yield the file's records in order; see the module docstring for their types.
+
+        Raises
+        ------
+        CorpusError
+            On a malformed line (unless ``skip_bad_lines``), or if the file holds no record.
+        """
+        reader = {
+            "coco-json": self._coco_json,
+            "csv": self._csv,
+            "tsv": self._text,
+            "text": self._text,
+            "query-counts": self._query_counts,
+            "conceptnet": self._conceptnet,
+        }[self.format]
+        for record in reader():
+            self.stats.records += 1
+            yield record
+        if self.stats.records == 0:
+            what = {"captions": "captions", "query-counts": "query counts", "conceptnet": "edges"}
+            raise CorpusError(
+                f"{self.path}: empty corpus: no {what[self.kind]} found "
+                f"({self.stats.lines_read} lines read, {self.stats.lines_skipped} skipped, "
+                f"format {self.format})"
+            )
+
+    def _text(self) -> Iterator[str]:
+        for lineno, line in self._lines():
+            if not line.strip():
+                continue
+            caption = line.split("\t", 1)[0].strip()
+            if not caption:
+                self._bad(str(lineno), "empty caption (the caption must be the first field)")
+                continue
+            yield caption
+
+    def _csv(self) -> Iterator[str]:
+        lines = self._lines(keep_newline=True)
+        numbered = ((n, line) for n, line in lines)
+        first = next(numbered, None)
+        if first is None:
+            return
+        header_line = first[1]
+        delimiter = "\t" if "\t" in header_line and "," not in header_line else ","
+        line_numbers: list[int] = []
+
+        def body() -> Iterator[str]:
+            for n, line in numbered:
+                line_numbers.append(n)
+                yield line
+
+        header = next(csv.reader([header_line], delimiter=delimiter), [])
+        names = [h.strip() for h in header]
+        lowered = [h.lower() for h in names]
+        wanted = [self.spec.text_column] if self.spec.text_column else list(DEFAULT_TEXT_COLUMNS)
+        column = next((lowered.index(w.lower()) for w in wanted if w.lower() in lowered), None)
+        if column is None:
+            raise CorpusError(
+                f"{self.path}:1: no text column named {' or '.join(repr(w) for w in wanted)}; "
+                f"columns are {', '.join(repr(n) for n in names)} (choose one with --text-column)"
+            )
+        try:
+            for row in csv.reader(body(), delimiter=delimiter):
+                lineno = line_numbers[-1] if line_numbers else 2
+                if not row or (len(row) == 1 and not row[0].strip()):
+                    continue
+                if len(row) != len(names):
+                    self._bad(str(lineno), f"expected {len(names)} fields, got {len(row)}")
+                    continue
+                caption = row[column].strip()
+                if not caption:
+                    self._bad(str(lineno), f"empty {names[column]!r} field")
+                    continue
+                yield " ".join(caption.split())
+        except csv.Error as exc:
+            lineno = line_numbers[-1] if line_numbers else 1
+            raise CorpusError(f"{self.path}:{lineno}: malformed CSV ({exc})") from exc
+
+    def _coco_json(self) -> Iterator[str]:
+        handle = _open_binary(self.path)
+        try:
+            raw = handle.read()
+        except (OSError, EOFError, zlib.error) as exc:
+            raise CorpusError(f"{self.path}: corrupt or truncated data ({exc})") from exc
+        finally:
+            handle.close()
+        try:
+            data = json.loads(raw.decode("utf-8-sig"))
+        except UnicodeDecodeError as exc:
+            raise CorpusError(f"{self.path}: not valid UTF-8 (byte {exc.start})") from exc
+        except json.JSONDecodeError as exc:
+            raise CorpusError(
+                f"{self.path}:{exc.lineno}: not valid JSON ({exc.msg}, column {exc.colno})"
+            ) from exc
+        if isinstance(data, dict):
+            entries = data.get("annotations")
+            where = "annotations"
+            if not isinstance(entries, list):
+                raise CorpusError(
+                    f"{self.path}: expected a COCO caption file (an object with an "
+                    f"'annotations' list), got keys {sorted(data)[:8]}"
+                )
+        elif isinstance(data, list):
+            entries, where = data, ""
+        else:
+            raise CorpusError(f"{self.path}: expected a JSON object or list, got {type(data).__name__}")
+        for i, entry in enumerate(entries):
+            self.stats.lines_read += 1
+            caption = entry.get("caption") if isinstance(entry, dict) else entry
+            if not isinstance(caption, str) or not caption.strip():
+                self._bad(f"{where}[{i}]", f"expected a non-empty 'caption' string, got {caption!r:.60}")
+                continue
+            yield " ".join(caption.split())
+
+    def _query_counts(self) -> Iterator[tuple[str, float]]:
+        for lineno, line in self._lines():
+            if not line.strip():
+                continue
+            fields = line.split("\t")
+            if len(fields) != 2:
+                self._bad(str(lineno), f"expected 'query<TAB>count', got {len(fields)} field(s)")
+                continue
+            query, count_text = fields[0].strip(), fields[1].strip()
+            if lineno == 1 and [query.lower(), count_text.lower()] == ["query", "count"]:
+                continue
+            try:
+                count = float(count_text)
+            except ValueError:
+                count = math.nan
+            if not math.isfinite(count) or count < 0:
+                self._bad(str(lineno), f"count must be a non-negative number, got {count_text!r}")
+                continue
+            if not query:
+                self._bad(str(lineno), "empty query")
+                continue
+            yield query, (int(count) if count.is_integer() else count)
+
+    def _conceptnet(self) -> Iterator[tuple[str, str, float]]:
+        for lineno, line in self._lines():
+            if not line.strip():
+                continue
+            fields = line.split("\t")
+            if len(fields) != 3:
+                self._bad(str(lineno), f"expected '/c/en/x<TAB>/c/en/y<TAB>weight', got {len(fields)} field(s)")
+                continue
+            start, end, weight_text = (f.strip() for f in fields)
+            if not (start.startswith("/c/") and end.startswith("/c/")):
+                self._bad(str(lineno), "concepts must be ConceptNet URIs like /c/en/cup")
+                continue
+            try:
+                weight = float(weight_text)
+            except ValueError:
+                weight = math.nan
+            if not math.isfinite(weight) or weight < 0:
+                self._bad(str(lineno), f"weight must be a non-negative number, got {weight_text!r}")
+                continue
+            start_parts, end_parts = start.split("/"), end.split("/")
+            if len(start_parts) < 4 or len(end_parts) < 4 or not start_parts[3] or not end_parts[3]:
+                self._bad(str(lineno), "concept URI without a term")
+                continue
+            if start_parts[2] != "en" or end_parts[2] != "en":
+                continue  # another language: valid, but not ours
+            yield start_parts[3].replace("_", " "), end_parts[3].replace("_", " "), weight
+
+
+def open_corpus(
+    path: str | Path | CorpusSpec,
+    *,
+    format: str | None = None,
+    text_column: str | None = None,
+    skip_bad_lines: bool = False,
+) -> CorpusReader:
+    """A :class:`CorpusReader` for ``path`` (format detected unless given).
+
+    Raises
+    ------
+    CorpusError
+        If the file cannot be read, is empty or binary, or the format is unknown.
+    """
+    spec = path if isinstance(path, CorpusSpec) else CorpusSpec(Path(path), format, text_column)
+    return CorpusReader(spec, skip_bad_lines=skip_bad_lines)

@@ -1,0 +1,424 @@
+"""The knowledge base (KB): in-memory object and its versioned JSON file.
+
+Input: :class:`~slim_fg.knowledge_base.relation_counts.RelationScores` from mining, or a KB file.
+Output: a :class:`KnowledgeBase` that answers ``distribution(a, b)`` (F_CS of the relation factor
+graph) for every ordered pair of distinct classes, with the raw counts and support behind it.
+
+File format (``schema_version`` 1; documented in ``docs/knowledge_base.md``)::
+
+    {"format": "slim-fg knowledge base", "schema_version": 1, "name": ...,
+     "relations": ["In", "On", "Contain", "Support", "Proximity", "Disjoint"],
+     "classes": [{"name", "category", "size_class", "size_m", "movable", "phrases"}, ...],
+     "vocabulary": {"source", "sha256"}, "config": {...},
+     "provenance": {"tool", "tool_version", "captions", "corpora": [{"file", "format",
+                    "sha256", "lines_read", "lines_skipped", "records"}, ...]},
+     "class_stats": [{"name", "mentions", "denominators": {"In", "On", "Proximity"}}, ...],
+     "pairs": [{"subject", "object", "support", "counts": [6], "frequencies": [6],
+                "distribution": [6]}, ...]}
+
+``pairs`` holds each unordered pair once, subject before object in class order; the reversed
+pair is its inverse (In <-> Contain, On <-> Support). The file is written atomically, with no
+timestamps and a fixed layout, so the same corpus and settings give the same bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg import __version__
+from slim_fg.errors import KnowledgeBaseError, VocabularyError
+from slim_fg.io_utils import atomic_write
+from slim_fg.paths import default_kb_path
+from slim_fg.relation_graph.relations import INVERSE_INDEX, N_RELATIONS, RELATIONS
+from slim_fg.vocabulary import ClassInfo, Vocabulary, _class_to_dict, _parse_class
+
+KB_FORMAT = "slim-fg knowledge base"
+KB_SCHEMA_VERSION = 1
+_DENOMINATOR_NAMES = ("In", "On", "Proximity")
+_SUM_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class KnowledgeBase:
+    """Commonsense relation knowledge for every ordered pair of distinct classes.
+
+    Attributes
+    ----------
+    name : short name (``"default"`` for the bundled KB).
+    vocabulary : the classes the KB covers, with their phrases (any phrase names a class).
+    counts_array : (K, K, 6) raw relation counts, RELATIONS order.
+    frequencies_array : (K, K, 6) the paper's raw frequencies #"i r j" / #"r j" (invalid ones 0).
+    distribution_array : (K, K, 6) smoothed distributions; each off-diagonal row sums to 1,
+        ``distribution_array[j, i] == distribution_array[i, j][INVERSE_INDEX]``.
+    support_array : (K, K) relation matches between i and j (symmetric).
+    mentions : (K,) captions naming each class.
+    denominators : (3, K) #"in j", #"on j", #"near j".
+    config : the mining and smoothing settings (a plain dict, as stored).
+    provenance : corpora, checksums, line counts, tool version (a plain dict, as stored).
+    vocabulary_sha256 : hash of the vocabulary file the KB was built with.
+    """
+
+    name: str
+    vocabulary: Vocabulary
+    counts_array: NDArray[np.float64]
+    frequencies_array: NDArray[np.float64]
+    distribution_array: NDArray[np.float64]
+    support_array: NDArray[np.int64]
+    mentions: NDArray[np.float64]
+    denominators: NDArray[np.float64]
+    config: dict[str, Any] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+    vocabulary_sha256: str = ""
+    _index: dict[str, int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        k = len(self.vocabulary)
+        for attr, shape in (
+            ("counts_array", (k, k, N_RELATIONS)),
+            ("frequencies_array", (k, k, N_RELATIONS)),
+            ("distribution_array", (k, k, N_RELATIONS)),
+            ("support_array", (k, k)),
+            ("mentions", (k,)),
+            ("denominators", (3, k)),
+        ):
+            value = np.asarray(getattr(self, attr))
+            if value.shape != shape:
+                raise KnowledgeBaseError(f"{attr}: expected shape {shape}, got {value.shape}")
+            value = value.copy()
+            value.setflags(write=False)
+            object.__setattr__(self, attr, value)
+        object.__setattr__(self, "_index", {n: i for i, n in enumerate(self.vocabulary.names)})
+
+    # --------------------------------------------------------------- lookups
+    @property
+    def classes(self) -> tuple[str, ...]:
+        """Canonical class names, in KB order."""
+        return self.vocabulary.names
+
+    def index(self, phrase: str) -> int:
+        """Row index of the class named by ``phrase`` (any vocabulary phrase).
+
+        Raises
+        ------
+        VocabularyError
+            If no class of this KB is named by ``phrase`` (the message lists the valid names).
+        """
+        return self._index[self.vocabulary.canonical(phrase)]
+
+    def _pair(self, subject: str, obj: str) -> tuple[int, int]:
+        i, j = self.index(subject), self.index(obj)
+        if i == j:
+            raise KnowledgeBaseError(
+                f"subject and object are the same class {self.classes[i]!r}; relations are "
+                "defined between two distinct classes"
+            )
+        return i, j
+
+    def distribution(self, subject: str, obj: str) -> NDArray[np.float64]:
+        """Smoothed relation distribution of (subject, obj), shape (6,), RELATIONS order.
+
+        Non-negative, sums to 1, zero on invalid expressions; ``distribution(b, a)`` is
+        ``invert_distribution(distribution(a, b))``. This is F_CS(R_ij) of the factor graph.
+        """
+        i, j = self._pair(subject, obj)
+        return np.array(self.distribution_array[i, j])
+
+    def counts(self, subject: str, obj: str) -> dict[str, float]:
+        """Raw relation counts of (subject, obj) by relation label (see :class:`RelationScores`)."""
+        i, j = self._pair(subject, obj)
+        return {label: _number(v) for label, v in zip(RELATIONS, self.counts_array[i, j])}
+
+    def frequencies(self, subject: str, obj: str) -> dict[str, float]:
+        """The paper's raw (unsmoothed) frequencies of (subject, obj) by relation label."""
+        i, j = self._pair(subject, obj)
+        return {label: float(v) for label, v in zip(RELATIONS, self.frequencies_array[i, j])}
+
+    def support(self, subject: str, obj: str) -> int:
+        """Number of relation matches between subject and obj (either direction)."""
+        i, j = self._pair(subject, obj)
+        return int(self.support_array[i, j])
+
+    def distribution_matrix(self, names: Sequence[str] | None = None) -> NDArray[np.float64]:
+        """Distributions of every ordered pair of ``names`` (default: all), shape (n, n, 6).
+
+        The diagonal (a class with itself) is all zeros.
+        """
+        idx = np.array(
+            [self.index(n) for n in names] if names is not None else range(len(self.classes)),
+            dtype=np.intp,
+        )
+        return np.array(self.distribution_array[np.ix_(idx, idx)])
+
+    def pair_record(self, subject: str, obj: str) -> dict[str, Any]:
+        """``{"subject", "object", "frequencies", "counts", "support"}`` with canonical names.
+
+        ``frequencies`` is the smoothed distribution (the values F_CS uses).
+        """
+        i, j = self._pair(subject, obj)
+        return {
+            "subject": self.classes[i],
+            "object": self.classes[j],
+            "frequencies": {
+                label: float(v) for label, v in zip(RELATIONS, self.distribution_array[i, j])
+            },
+            "counts": {label: _number(v) for label, v in zip(RELATIONS, self.counts_array[i, j])},
+            "support": int(self.support_array[i, j]),
+        }
+
+
+def _number(value: float) -> float:
+    value = float(value)
+    return int(value) if value.is_integer() else value  # type: ignore[return-value]
+
+
+# ------------------------------------------------------------------- writing
+def _json_number(value: float) -> int | float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise KnowledgeBaseError(f"cannot store a non-finite number {value!r} in a KB file")
+    return int(value) if value.is_integer() and abs(value) < 2**53 else value
+
+
+def kb_to_dict(kb: KnowledgeBase) -> dict[str, Any]:
+    """The JSON-ready dictionary of ``kb`` (see the module docstring for the layout)."""
+    names = kb.classes
+    k = len(names)
+    pairs = []
+    for i in range(k):
+        for j in range(i + 1, k):
+            pairs.append(
+                {
+                    "subject": names[i],
+                    "object": names[j],
+                    "support": int(kb.support_array[i, j]),
+                    "counts": [_json_number(v) for v in kb.counts_array[i, j]],
+                    "frequencies": [_json_number(v) for v in kb.frequencies_array[i, j]],
+                    "distribution": [_json_number(v) for v in kb.distribution_array[i, j]],
+                }
+            )
+    return {
+        "format": KB_FORMAT,
+        "schema_version": KB_SCHEMA_VERSION,
+        "name": kb.name,
+        "relations": list(RELATIONS),
+        "classes": [_class_to_dict(c) for c in kb.vocabulary.classes],
+        "vocabulary": {"sha256": kb.vocabulary_sha256},
+        "config": kb.config,
+        "provenance": kb.provenance,
+        "class_stats": [
+            {
+                "name": names[c],
+                "mentions": _json_number(kb.mentions[c]),
+                "denominators": {
+                    label: _json_number(kb.denominators[r, c])
+                    for r, label in enumerate(_DENOMINATOR_NAMES)
+                },
+            }
+            for c in range(k)
+        ],
+        "pairs": pairs,
+    }
+
+
+def _dumps(data: dict[str, Any]) -> str:
+    """Fixed layout: one top-level key per line, one class / pair per line."""
+    lines = ["{"]
+    keys = list(data)
+    for n, key in enumerate(keys):
+        value = data[key]
+        comma = "," if n < len(keys) - 1 else ""
+        if isinstance(value, list) and value and isinstance(value[0], dict):
+            lines.append(f"  {json.dumps(key)}: [")
+            for m, item in enumerate(value):
+                sep = "," if m < len(value) - 1 else ""
+                lines.append("    " + json.dumps(item, ensure_ascii=False) + sep)
+            lines.append("  ]" + comma)
+        else:
+            lines.append(f"  {json.dumps(key)}: {json.dumps(value, ensure_ascii=False)}{comma}")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def save_knowledge_base(kb: KnowledgeBase, path: str | Path) -> Path:
+    """Write ``kb`` to ``path`` as JSON, atomically (no partial file on failure); return the path."""
+    text = _dumps(kb_to_dict(kb))
+    target = Path(path)
+    with atomic_write(target, "w") as handle:
+        handle.write(text)
+    return target
+
+
+# ------------------------------------------------------------------- reading
+def _require(cond: bool, where: str, message: str) -> None:
+    if not cond:
+        raise KnowledgeBaseError(f"{where}: {message}")
+
+
+def _vector(value: Any, where: str, n: int = N_RELATIONS) -> list[float]:
+    ok = (
+        isinstance(value, list)
+        and len(value) == n
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+        and all(math.isfinite(float(v)) and float(v) >= 0 for v in value)
+    )
+    _require(ok, where, f"expected a list of {n} non-negative numbers, got {value!r:.80}")
+    return [float(v) for v in value]
+
+
+def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
+    """Check and convert a KB dictionary (as read from JSON) into a :class:`KnowledgeBase`.
+
+    Raises
+    ------
+    KnowledgeBaseError
+        If a field is missing or malformed; the message names ``source`` and the field.
+    """
+    _require(isinstance(data, dict), source, "expected a JSON object")
+    _require(
+        data.get("format") == KB_FORMAT,
+        source,
+        f"not a slim-fg knowledge base (format field {data.get('format')!r}, expected {KB_FORMAT!r})",
+    )
+    version = data.get("schema_version")
+    _require(
+        version == KB_SCHEMA_VERSION,
+        f"{source}: schema_version",
+        f"version {version!r} is not supported (this slim-fg reads {KB_SCHEMA_VERSION})",
+    )
+    _require(
+        data.get("relations") == list(RELATIONS),
+        f"{source}: relations",
+        f"expected {list(RELATIONS)}, got {data.get('relations')!r}",
+    )
+    name = data.get("name")
+    _require(isinstance(name, str) and bool(name), f"{source}: name", f"expected a string, got {name!r}")
+    raw_classes = data.get("classes")
+    _require(
+        isinstance(raw_classes, list) and len(raw_classes) >= 2,
+        f"{source}: classes",
+        "expected a list of at least two classes",
+    )
+    try:
+        classes: tuple[ClassInfo, ...] = tuple(
+            _parse_class(c, f"{source}: classes[{i}]") for i, c in enumerate(raw_classes)
+        )
+        vocabulary = Vocabulary(classes, source=source)
+    except VocabularyError as exc:
+        raise KnowledgeBaseError(str(exc)) from exc
+    k = len(classes)
+    index = {c.name: i for i, c in enumerate(classes)}
+
+    stats = data.get("class_stats")
+    _require(isinstance(stats, list) and len(stats) == k, f"{source}: class_stats", f"expected {k} entries")
+    mentions = np.zeros(k)
+    denominators = np.zeros((3, k))
+    for c, entry in enumerate(stats):
+        where = f"{source}: class_stats[{c}]"
+        _require(isinstance(entry, dict) and entry.get("name") == classes[c].name, where,
+                 f"expected an entry for {classes[c].name!r}")
+        mentions[c] = _vector([entry.get("mentions")], f"{where}.mentions", 1)[0]
+        dens = entry.get("denominators")
+        _require(isinstance(dens, dict), f"{where}.denominators", "expected an object")
+        denominators[:, c] = _vector([dens.get(n) for n in _DENOMINATOR_NAMES], f"{where}.denominators", 3)
+
+    pairs = data.get("pairs")
+    n_pairs = k * (k - 1) // 2
+    _require(
+        isinstance(pairs, list) and len(pairs) == n_pairs,
+        f"{source}: pairs",
+        f"expected {n_pairs} pairs (every unordered pair of the {k} classes), "
+        f"got {len(pairs) if isinstance(pairs, list) else type(pairs).__name__}",
+    )
+    counts = np.zeros((k, k, N_RELATIONS))
+    freqs = np.zeros((k, k, N_RELATIONS))
+    dist = np.zeros((k, k, N_RELATIONS))
+    support = np.zeros((k, k), dtype=np.int64)
+    seen = np.zeros((k, k), dtype=bool)
+    for p, entry in enumerate(pairs):
+        where = f"{source}: pairs[{p}]"
+        _require(isinstance(entry, dict), where, "expected an object")
+        i, j = index.get(entry.get("subject"), -1), index.get(entry.get("object"), -1)
+        _require(i >= 0 and j >= 0 and i < j, where,
+                 f"subject/object must be two classes in class order, got "
+                 f"{entry.get('subject')!r}, {entry.get('object')!r}")
+        _require(not seen[i, j], where, "duplicate pair")
+        seen[i, j] = True
+        vec_c = np.array(_vector(entry.get("counts"), f"{where}.counts"))
+        vec_f = np.array(_vector(entry.get("frequencies"), f"{where}.frequencies"))
+        vec_d = np.array(_vector(entry.get("distribution"), f"{where}.distribution"))
+        _require(abs(vec_d.sum() - 1.0) <= _SUM_TOLERANCE, f"{where}.distribution",
+                 f"must sum to 1, sums to {vec_d.sum()!r}")
+        s = entry.get("support")
+        _require(isinstance(s, int) and not isinstance(s, bool) and s >= 0, f"{where}.support",
+                 f"expected a non-negative integer, got {s!r}")
+        counts[i, j], counts[j, i] = vec_c, vec_c[INVERSE_INDEX]
+        freqs[i, j], freqs[j, i] = vec_f, vec_f[INVERSE_INDEX]
+        dist[i, j], dist[j, i] = vec_d, vec_d[INVERSE_INDEX]
+        support[i, j] = support[j, i] = s
+    config = data.get("config", {})
+    provenance = data.get("provenance", {})
+    _require(isinstance(config, dict), f"{source}: config", "expected an object")
+    _require(isinstance(provenance, dict), f"{source}: provenance", "expected an object")
+    vocab_info = data.get("vocabulary", {})
+    sha = vocab_info.get("sha256", "") if isinstance(vocab_info, dict) else ""
+    return KnowledgeBase(
+        name=name,
+        vocabulary=vocabulary,
+        counts_array=counts,
+        frequencies_array=freqs,
+        distribution_array=dist,
+        support_array=support,
+        mentions=mentions,
+        denominators=denominators,
+        config=config,
+        provenance=provenance,
+        vocabulary_sha256=str(sha),
+    )
+
+
+def load_knowledge_base(path: str | Path | None = None) -> KnowledgeBase:
+    """Read a KB file (default: the bundled ``knowledge/kb/default.json``).
+
+    Raises
+    ------
+    KnowledgeBaseError
+        If the file cannot be read, is not JSON, or any field is malformed (the message names
+        the file and the field).
+    """
+    kb_path = Path(path) if path is not None else default_kb_path()
+    try:
+        raw = kb_path.read_bytes()
+    except OSError as exc:
+        raise KnowledgeBaseError(f"{kb_path}: cannot read knowledge base ({exc.strerror or exc})") from exc
+    try:
+        data = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise KnowledgeBaseError(f"{kb_path}: not a JSON knowledge base (binary data)") from exc
+    except json.JSONDecodeError as exc:
+        raise KnowledgeBaseError(f"{kb_path}:{exc.lineno}: not valid JSON ({exc.msg})") from exc
+    return kb_from_dict(data, source=str(kb_path))
+
+
+def tool_version() -> str:
+    """``slim-fg <version>``, recorded in every KB file."""
+    return f"slim-fg {__version__}"
+
+
+__all__ = [
+    "KB_FORMAT",
+    "KB_SCHEMA_VERSION",
+    "KnowledgeBase",
+    "kb_from_dict",
+    "kb_to_dict",
+    "load_knowledge_base",
+    "save_knowledge_base",
+    "tool_version",
+]
