@@ -1,0 +1,306 @@
+"""Benchmark harness: planning, seeds, the episodes file, resume after a kill, failures."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from slim_fg.benchmark.harness import (
+    METHODS,
+    BenchmarkConfig,
+    BenchmarkError,
+    EpisodeSpec,
+    EpisodeStore,
+    episode_seed,
+    make_record,
+    parse_methods,
+    parse_targets,
+    plan_episodes,
+    run_benchmark,
+)
+from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture
+def scene_file(tmp_path: Path) -> str:
+    path = tmp_path / "tiny.yaml"
+    path.write_text("# placeholder scene: the fake episodes never read it\n")
+    return str(path)
+
+
+def small_config(scene: str, **changes) -> BenchmarkConfig:
+    values = dict(
+        scenes=(scene,),
+        targets=("cup", "coffee machine"),
+        methods=("uds", "ids-unknown", "ihs-unknown"),
+        trials=3,
+        seed=5,
+        jobs=1,
+    )
+    values.update(changes)
+    return BenchmarkConfig(**values)
+
+
+def without_wall_time(records):
+    return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in records]
+
+
+def reference_records(scene: str, tmp_path: Path, **changes) -> list[dict]:
+    out = tmp_path / "reference"
+    result = run_benchmark(
+        small_config(scene, **changes),
+        out,
+        episode_fn=synthetic_episode,
+        n_placements=two_placements,
+        report=False,
+    )
+    return without_wall_time(result.records)
+
+
+# --- names and plan ----------------------------------------------------------------------------
+
+
+def test_parse_methods():
+    assert parse_methods("all") == METHODS
+    assert parse_methods("IHS_Unknown, uds,uds") == ("ihs-unknown", "uds")
+    with pytest.raises(BenchmarkError, match=r"unknown method.*'ids'.*valid: all, uds"):
+        parse_methods("ids")
+
+
+def test_parse_targets_canonical_names():
+    assert parse_targets("cup,laptop,coffee_machine") == ("cup", "laptop", "coffee machine")
+    assert parse_targets("Coffee Machine,cups") == ("coffee machine", "cup")
+    with pytest.raises(ValueError, match="teapot"):
+        parse_targets("teapot")
+    with pytest.raises(BenchmarkError, match="room class"):
+        parse_targets("kitchen")
+
+
+def test_seeds_are_method_independent_and_distinct(scene_file):
+    config = small_config(scene_file, methods="all", trials=4)
+    specs = plan_episodes(config, two_placements)
+    assert len(specs) == 1 * 2 * 5 * 4
+    assert len({s.key for s in specs}) == len(specs)
+    by_trial: dict[tuple[str, int], set[int]] = {}
+    for spec in specs:
+        by_trial.setdefault((spec.target, spec.trial), set()).add(spec.seed)
+        assert spec.placement == spec.trial % 2
+    assert all(len(seeds) == 1 for seeds in by_trial.values())  # same seed for every method
+    seeds = [next(iter(s)) for s in by_trial.values()]
+    assert len(set(seeds)) == len(seeds)  # trials and targets differ
+    # a pure function of (seed, scene label, target, trial): stable across runs and machines
+    assert episode_seed(5, "tiny", "cup", 0) == specs[0].seed
+    assert episode_seed(5, "tiny", "cup", 0) == episode_seed(5, "tiny", "cup", 0)
+    assert episode_seed(6, "tiny", "cup", 0) != episode_seed(5, "tiny", "cup", 0)
+    assert 0 <= specs[0].seed < 2**32
+
+
+def test_placements_cycle_through_the_scene_count(scene_file):
+    specs = plan_episodes(small_config(scene_file, trials=7), lambda path, target: 3)
+    assert [s.placement for s in specs if s.method == "uds" and s.target == "cup"] == [
+        0,
+        1,
+        2,
+        0,
+        1,
+        2,
+        0,
+    ]
+
+
+def test_config_rejects_bad_values(scene_file):
+    with pytest.raises(BenchmarkError, match="trials must be >= 1"):
+        small_config(scene_file, trials=0)
+    with pytest.raises(BenchmarkError, match="jobs must be >= 1"):
+        small_config(scene_file, jobs=0)
+    with pytest.raises(BenchmarkError, match="distinct names"):
+        small_config(scene_file, scenes=(scene_file, scene_file))
+    with pytest.raises(BenchmarkError, match="needs executor 'dask'"):
+        small_config(scene_file, scheduler="tcp://127.0.0.1:8786")
+    with pytest.raises(FileNotFoundError, match="scene file not found"):
+        plan_episodes(small_config("/nonexistent/scene.yaml"), two_placements)
+
+
+def test_make_record_checks_the_episode_fields():
+    spec = EpisodeSpec("s.yaml", "s", "cup", "uds", 0, 1, 0)
+    good = {"success": True, "views": 2, "search_time_s": 3, "path_length_m": 1.5}
+    record = make_record(spec, {**good, "trajectory": [[0, 0, 0]], "scene": "x"}, 0.25)
+    assert "trajectory" not in record
+    assert record["scene"] == "s" and record["scene_path"] == "s.yaml"
+    assert record["search_time_s"] == 3.0 and record["wall_time_s"] == 0.25
+    assert record["key"] == "s__cup__uds__t000"
+    for bad, message in [
+        ({"success": 1}, "success must be a bool"),
+        ({"views": 2.5}, "views must be an int"),
+        ({"path_length_m": float("nan")}, "path_length_m must be finite"),
+        ({"oracle_path_length_m": -1.0}, "oracle_path_length_m must be finite and >= 0"),
+    ]:
+        with pytest.raises(BenchmarkError, match=message):
+            make_record(spec, {**good, **bad}, 0.0)
+    with pytest.raises(BenchmarkError, match="lacks"):
+        make_record(spec, {"success": True}, 0.0)
+
+
+# --- the episodes file -------------------------------------------------------------------------
+
+
+def test_store_repairs_a_truncated_last_line(tmp_path):
+    store = EpisodeStore(tmp_path / "episodes.jsonl")
+    store.append({"key": "a", "views": 1})
+    store.append({"key": "b", "views": 2})
+    intact = store.path.read_bytes()
+    with open(store.path, "ab") as handle:
+        handle.write(b'{"key": "c", "vie')  # killed mid-write
+    assert list(store.load(repair=False)) == ["a", "b"]
+    assert store.path.read_bytes().endswith(b'"vie')  # repair=False leaves the file alone
+    assert list(store.load()) == ["a", "b"]
+    assert store.path.read_bytes() == intact
+    store.append({"key": "c", "views": 3})
+    assert list(store.load()) == ["a", "b", "c"]
+
+
+def test_store_keeps_a_complete_last_line_without_newline(tmp_path):
+    store = EpisodeStore(tmp_path / "episodes.jsonl")
+    store.path.write_bytes(b'{"key": "a"}\n{"key": "b"}')
+    assert list(store.load()) == ["a", "b"]
+    assert store.path.read_bytes() == b'{"key": "a"}\n{"key": "b"}\n'
+
+
+def test_store_rejects_a_malformed_middle_line(tmp_path):
+    store = EpisodeStore(tmp_path / "episodes.jsonl")
+    store.path.write_bytes(b'{"key": "a"}\n{"key": \n{"key": "c"}\n')
+    with pytest.raises(BenchmarkError, match=r"episodes\.jsonl:2: malformed JSON"):
+        store.load()
+    store.path.write_bytes(b'{"key": "a"}\n{"views": 3}\n')
+    with pytest.raises(BenchmarkError, match=r"episodes\.jsonl:2: record without a 'key'"):
+        store.load()
+
+
+# --- running and resuming ----------------------------------------------------------------------
+
+
+def test_rerun_skips_finished_episodes(scene_file, tmp_path):
+    config = small_config(scene_file)
+    out = tmp_path / "run"
+    first = run_benchmark(
+        config, out, episode_fn=synthetic_episode, n_placements=two_placements, report=False
+    )
+    assert (first.n_planned, first.n_run, first.n_skipped) == (18, 18, 0)
+    assert first.complete and not first.failed
+    trajectories = sorted(p.name for p in (out / "trajectories").iterdir())
+    assert len(trajectories) == 2 * 3  # trial 0 of every (target, method)
+    assert all("__t000" in name for name in trajectories)
+    second = run_benchmark(
+        config, out, episode_fn=synthetic_episode, n_placements=two_placements, report=False
+    )
+    assert (second.n_run, second.n_skipped) == (0, 18)
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 18
+    config_json = json.loads((out / "config.json").read_text())
+    assert config_json["seed"] == 5 and config_json["trials"] == 3
+
+
+KILL_SCRIPT = textwrap.dedent(
+    """
+    import os, sys
+    from slim_fg.benchmark.harness import BenchmarkConfig, run_benchmark
+    from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
+
+    calls = 0
+
+    def dies_after_four(*args):
+        global calls
+        calls += 1
+        if calls == 5:
+            os._exit(17)  # the whole benchmark process dies, as with kill -9
+        return synthetic_episode(*args)
+
+    config = BenchmarkConfig(
+        scenes=(sys.argv[1],), targets=("cup", "coffee machine"),
+        methods=("uds", "ids-unknown", "ihs-unknown"), trials=3, seed=5, jobs=1,
+    )
+    run_benchmark(config, sys.argv[2], episode_fn=dies_after_four, n_placements=two_placements)
+    """
+)
+
+
+def test_resume_after_a_killed_run_loses_and_duplicates_nothing(scene_file, tmp_path):
+    out = tmp_path / "killed"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.run(
+        [sys.executable, "-c", KILL_SCRIPT, scene_file, str(out)],
+        env=env,
+        capture_output=True,
+        timeout=120,
+    )
+    assert proc.returncode == 17, proc.stderr.decode()
+    lines = (out / "episodes.jsonl").read_bytes().splitlines()
+    assert len(lines) == 4
+    with open(out / "episodes.jsonl", "ab") as handle:  # and a write cut short on top
+        handle.write(b'{"key": "tiny__cup__uds__t00')
+    config = small_config(scene_file)
+    resumed = run_benchmark(
+        config, out, episode_fn=synthetic_episode, n_placements=two_placements, report=False
+    )
+    assert (resumed.n_skipped, resumed.n_run) == (4, 14)
+    keys = [json.loads(line)["key"] for line in (out / "episodes.jsonl").read_bytes().splitlines()]
+    assert len(keys) == 18 and len(set(keys)) == 18
+    assert without_wall_time(resumed.records) == reference_records(scene_file, tmp_path)
+
+
+def crash_worker_on_trial_1(scene, target, method, seed, placement, kb_path):
+    """Episode whose worker process dies in trial 1 of the cup with ihs-unknown."""
+    if target == "cup" and method == "ihs-unknown" and placement == 1:
+        os._exit(3)
+    return synthetic_episode(scene, target, method, seed, placement, kb_path)
+
+
+def raise_for_coffee_machine_uds(scene, target, method, seed, placement, kb_path):
+    """Episode that raises for every coffee-machine episode of uds."""
+    if target == "coffee machine" and method == "uds":
+        raise RuntimeError("planner exploded")
+    return synthetic_episode(scene, target, method, seed, placement, kb_path)
+
+
+def test_failed_episodes_are_reported_not_recorded_and_retried(scene_file, tmp_path):
+    config = small_config(scene_file)
+    out = tmp_path / "fails"
+    first = run_benchmark(
+        config,
+        out,
+        episode_fn=raise_for_coffee_machine_uds,
+        n_placements=two_placements,
+        report=False,
+    )
+    assert sorted(first.failed) == [f"tiny__coffee_machine__uds__t00{k}" for k in range(3)]
+    assert first.failed["tiny__coffee_machine__uds__t000"] == "RuntimeError: planner exploded"
+    assert (first.n_run, len(first.records), first.complete) == (15, 15, False)
+    second = run_benchmark(
+        config, out, episode_fn=synthetic_episode, n_placements=two_placements, report=False
+    )
+    assert (second.n_skipped, second.n_run, second.complete) == (15, 3, True)
+    assert without_wall_time(second.records) == reference_records(scene_file, tmp_path)
+
+
+@pytest.mark.slow
+def test_process_pool_survives_a_dying_worker_and_resumes(scene_file, tmp_path):
+    config = small_config(scene_file, jobs=2)
+    out = tmp_path / "pool"
+    first = run_benchmark(
+        config, out, episode_fn=crash_worker_on_trial_1, n_placements=two_placements, report=False
+    )
+    assert first.failed  # the broken pool fails the episodes that were still pending
+    assert all("BrokenProcessPool" in message for message in first.failed.values())
+    assert first.n_run + len(first.failed) == 18
+    second = run_benchmark(
+        config, out, episode_fn=synthetic_episode, n_placements=two_placements, report=False
+    )
+    assert second.n_skipped == first.n_run and second.complete
+    assert without_wall_time(second.records) == reference_records(scene_file, tmp_path)
