@@ -62,7 +62,7 @@ class _Tokens:
             raise self.error(f"unexpected end of file, expected {what}")
         return self.pending.pop()
 
-    def int(self, what: str, low: int = 0) -> int:
+    def integer(self, what: str, low: int = 0) -> int:
         tok = self.word(what)
         try:
             val = int(tok)
@@ -127,11 +127,11 @@ def read_fg(path: PathLike) -> CompiledFactorGraph:
     card_of: dict[int, int] = {}
     with open_text(path) as handle:
         tok = _Tokens(handle, path)
-        n_factors = tok.int("the number of factors")
+        n_factors = tok.integer("the number of factors")
         for f in range(n_factors):
-            n_vars = tok.int(f"the number of variables of factor {f}", low=1)
-            labels = [tok.int(f"a variable label of factor {f}") for _ in range(n_vars)]
-            cards = [tok.int(f"a cardinality of factor {f}", low=1) for _ in range(n_vars)]
+            n_vars = tok.integer(f"the number of variables of factor {f}", low=1)
+            labels = [tok.integer(f"a variable label of factor {f}") for _ in range(n_vars)]
+            cards = [tok.integer(f"a cardinality of factor {f}", low=1) for _ in range(n_vars)]
             if len(set(labels)) != n_vars:
                 raise tok.error(f"factor {f} lists a variable twice: {labels}")
             for lab, c in zip(labels, cards):
@@ -141,7 +141,7 @@ def read_fg(path: PathLike) -> CompiledFactorGraph:
                         "in an earlier factor"
                     )
             size = int(np.prod(cards))
-            nnz = tok.int(f"the number of nonzero entries of factor {f}")
+            nnz = tok.integer(f"the number of nonzero entries of factor {f}")
             vals = tok.numbers(2 * nnz, f"entries of factor {f}", per_line=2).reshape(nnz, 2)
             idx = vals[:, 0]
             if nnz and (idx.min() < 0 or idx.max() >= size or np.any(idx != np.round(idx))):
@@ -208,13 +208,13 @@ def read_uai(path: PathLike) -> CompiledFactorGraph:
         kind = tok.word("the network type MARKOV or BAYES")
         if kind.upper() not in ("MARKOV", "BAYES"):
             raise tok.error(f"expected the network type MARKOV or BAYES, got {kind!r}")
-        n_vars = tok.int("the number of variables")
-        cards = [tok.int(f"the cardinality of variable {i}", low=1) for i in range(n_vars)]
-        n_factors = tok.int("the number of factors")
+        n_vars = tok.integer("the number of variables")
+        cards = [tok.integer(f"the cardinality of variable {i}", low=1) for i in range(n_vars)]
+        n_factors = tok.integer("the number of factors")
         scopes: list[list[int]] = []
         for f in range(n_factors):
-            arity = tok.int(f"the scope size of factor {f}", low=1)
-            sc = [tok.int(f"a variable of factor {f}") for _ in range(arity)]
+            arity = tok.integer(f"the scope size of factor {f}", low=1)
+            sc = [tok.integer(f"a variable of factor {f}") for _ in range(arity)]
             bad = [v for v in sc if v >= n_vars]
             if bad:
                 raise tok.error(f"factor {f}: variable {bad[0]} out of range 0..{n_vars - 1}")
@@ -224,7 +224,7 @@ def read_uai(path: PathLike) -> CompiledFactorGraph:
         tables: list[NDArray[np.float64]] = []
         for f, sc in enumerate(scopes):
             shape = [cards[v] for v in sc]
-            n = tok.int(f"the number of entries of factor {f}")
+            n = tok.integer(f"the number of entries of factor {f}")
             if n != int(np.prod(shape)):
                 raise tok.error(
                     f"factor {f} over variables {sc} has {n} entries; expected {int(np.prod(shape))}"

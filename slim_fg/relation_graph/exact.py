@@ -1,0 +1,105 @@
+"""Exact marginals of small discrete factor graphs: references for testing loopy BP.
+
+Input: :class:`~slim_fg.relation_graph.compiled.CompiledFactorGraph`.
+Output: one normalised marginal ``(card_i,)`` per variable.
+
+Three independent methods:
+
+* :func:`brute_force_marginals` enumerates the joint table (numpy, tiny graphs only).
+* :func:`pgmpy_marginals` runs pgmpy ``VariableElimination`` on the pgmpy form of the graph.
+* :func:`gtsam_marginals` builds a gtsam ``DiscreteFactorGraph`` and reads
+  ``DiscreteMarginals.marginalProbabilities`` (slow: 30 s for the 5-entity SLiM graph).
+
+All three are exponential in the graph's treewidth: the SLiM relation graph is only feasible at 5
+entities (the 6-entity junction tree needs ~100 GB).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.errors import FactorGraphError
+from slim_fg.relation_graph.compiled import CompiledFactorGraph
+
+__all__ = ["brute_force_marginals", "exact_marginals", "gtsam_marginals", "pgmpy_marginals"]
+
+#: Largest joint table :func:`brute_force_marginals` will build (entries, float64 -> 8x bytes).
+MAX_BRUTE_FORCE_STATES = 2**24
+
+
+def brute_force_marginals(
+    graph: CompiledFactorGraph, max_states: int = MAX_BRUTE_FORCE_STATES
+) -> list[NDArray[np.float64]]:
+    """Marginals by building the full joint in log space (numpy broadcasting, no loops per entry).
+
+    Raises
+    ------
+    FactorGraphError
+        If the joint has more than ``max_states`` entries.
+    """
+    cards = [int(c) for c in graph.cardinalities]
+    size = int(np.prod(cards, dtype=np.float64)) if cards else 1
+    if size > max_states:
+        raise FactorGraphError(
+            f"the joint of {graph.n_variables} variables has {size:.3g} states (> {max_states}); "
+            "use pgmpy_marginals or loopy BP"
+        )
+    log_joint = np.zeros(cards)
+    for scope, table in graph.factors():
+        with np.errstate(divide="ignore"):
+            lt = np.log(table)
+        # broadcast the factor's table to the joint's axes
+        perm = np.argsort(scope)
+        lt = np.transpose(lt, perm)
+        shape = [1] * graph.n_variables
+        for v in sorted(scope):
+            shape[v] = cards[v]
+        log_joint = log_joint + lt.reshape(shape)
+    joint = np.exp(log_joint - log_joint.max())
+    joint /= joint.sum()
+    margs = []
+    for i in range(graph.n_variables):
+        axes = tuple(a for a in range(graph.n_variables) if a != i)
+        margs.append(joint.sum(axis=axes))
+    return margs
+
+
+def pgmpy_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
+    """Marginals by pgmpy ``VariableElimination`` (one query per variable)."""
+    from pgmpy.inference import VariableElimination
+
+    model = graph.to_pgmpy().to_markov_model()  # pgmpy's VE queries need a MarkovNetwork
+    infer = VariableElimination(model)
+    out = []
+    for name in graph.variable_names:
+        fac = infer.query([name], show_progress=False, joint=True)
+        vals = np.asarray(fac.values, dtype=np.float64).reshape(-1)
+        out.append(vals / vals.sum())
+    return out
+
+
+def gtsam_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
+    """Marginals by gtsam ``DiscreteMarginals`` (multifrontal elimination; slow)."""
+    import gtsam
+
+    g = gtsam.DiscreteFactorGraph()
+    cards = [int(c) for c in graph.cardinalities]
+    for scope, table in graph.factors():
+        keys = [(int(v), cards[v]) for v in scope]
+        # gtsam's table order: C order with the first key most significant (= numpy's order)
+        g.add(keys, [float(x) for x in np.asarray(table).reshape(-1)])
+    marg = gtsam.DiscreteMarginals(g)
+    out = []
+    for v, c in enumerate(cards):
+        p = np.asarray(marg.marginalProbabilities((v, c)), dtype=np.float64).reshape(-1)
+        out.append(p / p.sum())
+    return out
+
+
+def exact_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
+    """Exact marginals: brute force when the joint is small, else pgmpy variable elimination."""
+    size = float(np.prod(graph.cardinalities.astype(np.float64)))
+    if size <= MAX_BRUTE_FORCE_STATES:
+        return brute_force_marginals(graph)
+    return pgmpy_marginals(graph)
