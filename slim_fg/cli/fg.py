@@ -1,0 +1,102 @@
+"""``slim-fg fg solve``: marginals of a libDAI ``.fg`` / UAI factor graph by loopy BP or exactly.
+
+Output JSON: ``{"method", "schedule", "damping", "tol", "max_iter", "iterations", "converged",
+"max_change", "seconds", "graph", "version", "marginals": {label: [p0, p1, ...]}}``. ``seconds``
+is the inference time only (engine set-up and iterations; no file parsing, no JSON writing).
+Exit status 0 on success (also when BP did not converge: ``"converged": false`` and a warning on
+stderr), 2 on bad input (unreadable or malformed graph, bad option values).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+_DESCRIPTION = """\
+Compute the marginal of every variable of a discrete factor graph.
+
+GRAPH is a libDAI .fg file or a UAI MARKOV file (.uai), plain or gzipped (detected by content).
+Variables are keyed in the output by their label as in the file (.fg: the integer label; UAI: the
+variable index).
+
+The default, --schedule parallel --damping 0.5 --tol 1e-9 --max-iter 1000, is libDAI's
+BP[updates=PARALL,damping=0.5,tol=1e-9]: same start (uniform messages), geometric damping and
+stopping rule (largest change of any variable or factor belief <= tol), so it reaches libDAI's
+fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
+sweeps over colour classes of factors, use --damping 0) converges in fewer sweeps but may reach
+another BP fixed point on loopy graphs. --method exact uses brute force or pgmpy variable
+elimination: small graphs only (the 5-entity SLiM graph; 6 entities need ~100 GB)."""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``fg`` command group (``fg solve``) to the ``slim-fg`` parser."""
+    fg = subparsers.add_parser("fg", help="factor-graph tools (loopy BP on .fg / UAI files)")
+    sub = fg.add_subparsers(dest="fg_command", metavar="SUBCOMMAND")
+    sub.required = True
+    p = sub.add_parser(
+        "solve", help="marginals of a .fg / UAI factor graph",
+        description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("graph", metavar="GRAPH", help=".fg or .uai file, optionally gzipped")
+    p.add_argument("--method", choices=("bp", "exact"), default="bp",
+                   help="loopy BP (default) or exact inference (tiny graphs only)")
+    p.add_argument("--schedule", choices=("parallel", "sequential"), default="parallel",
+                   help="BP message schedule (default: parallel)")
+    p.add_argument("--damping", type=float, default=0.5,
+                   help="geometric damping in [0, 1): old**d * new**(1-d) (default: 0.5)")
+    p.add_argument("--tol", type=float, default=1e-9,
+                   help="stop when the largest belief change is <= TOL (default: 1e-9)")
+    p.add_argument("--max-iter", type=int, default=1000,
+                   help="maximum iterations / sweeps (default: 1000)")
+    p.add_argument("--log-domain", action="store_true",
+                   help="contract log-potentials (for tables spanning > 1e300; slower)")
+    p.add_argument("--out", required=True, metavar="MARG.json", help="output JSON file")
+    p.set_defaults(func=_solve)
+
+
+def _solve(args: argparse.Namespace) -> int:
+    import json
+    import time
+    import warnings
+
+    from slim_fg import __version__
+    from slim_fg.errors import ConvergenceWarning, FactorGraphError
+    from slim_fg.io_utils import atomic_write
+    from slim_fg.relation_graph.fileio import read_factor_graph
+    from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
+
+    try:
+        config = BPConfig(schedule=args.schedule, damping=args.damping, tol=args.tol,
+                          max_iter=args.max_iter, log_domain=args.log_domain)
+    except ValueError as exc:
+        raise FactorGraphError(f"bad option: {exc}") from None
+    graph = read_factor_graph(args.graph)
+    result: dict[str, Any] = {"method": args.method, "graph": str(args.graph),
+                              "version": __version__}
+    if args.method == "exact":
+        from slim_fg.relation_graph.exact import exact_marginals
+
+        t0 = time.perf_counter()
+        margs = exact_marginals(graph)
+        seconds = time.perf_counter() - t0
+        result.update(schedule=None, iterations=0, converged=True, max_change=0.0)
+    else:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ConvergenceWarning)
+            t0 = time.perf_counter()
+            bp = run_loopy_bp(graph, config)
+            seconds = time.perf_counter() - t0
+        for w in caught:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        margs = list(bp.marginals)
+        result.update(schedule=config.schedule, damping=config.damping, tol=config.tol,
+                      max_iter=config.max_iter, iterations=bp.iterations,
+                      converged=bp.converged, max_change=bp.max_change)
+    result["seconds"] = seconds
+    result["marginals"] = {
+        name: [float(x) for x in m] for name, m in zip(graph.variable_names, margs)
+    }
+    with atomic_write(args.out) as handle:
+        json.dump(result, handle, indent=1)
+        handle.write("\n")
+    return 0
