@@ -1,0 +1,151 @@
+"""``slim-fg kb marginals``: relation marginals B(R_ij) for a set of entities, from a KB.
+
+Builds the relation factor graph (F_CS from the KB, F_LC per triple) for the entities, runs
+loopy BP and prints the marginal table (rows: pairs, columns: relations), like the paper's figure
+of marginal beliefs. ``--json`` writes the marginals keyed by ``"subject|object"``; ``--plot``
+writes a heatmap PNG. Exit status 2 on an unknown class or a bad KB file.
+
+:func:`register` receives the ``kb`` command's sub-subparsers (``slim_fg.cli.kb`` calls it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # pragma: no cover
+    from slim_fg.relation_graph.marginals import RelationMarginals
+
+__all__ = ["PAPER_ENTITIES", "register", "run_marginals"]
+
+#: The paper's 9 objects and 4 rooms (its figure of relation marginals).
+PAPER_ENTITIES: tuple[str, ...] = (
+    "sofa", "coffee table", "sink", "fridge", "bed", "desk", "coffee machine", "laptop", "cup",
+    "kitchen", "living room", "bedroom", "bathroom",
+)
+
+
+def register(kb_subparsers: Any) -> None:
+    """Add ``marginals`` to the ``kb`` command's sub-subparsers."""
+    p = kb_subparsers.add_parser(
+        "marginals",
+        help="relation marginals B(R_ij) for a set of entities (loopy BP on the factor graph)",
+        description=(
+            "Build SLiM's relation factor graph for ENTITIES from the knowledge base, run loopy "
+            "BP, and print the marginal belief of each relation for every pair."
+        ),
+    )
+    p.add_argument("kb", nargs="?", default=None, metavar="KB",
+                   help="knowledge-base JSON (default: the bundled knowledge/kb/default.json)")
+    p.add_argument("--entities", default=None, metavar="A,B,...",
+                   help="comma-separated class names, spaces or underscores "
+                        "(default: the paper's 13: " + ", ".join(PAPER_ENTITIES) + ")")
+    p.add_argument("--target", default=None, metavar="CLASS",
+                   help="only rows of pairs with this entity (as the subject)")
+    p.add_argument("--json", dest="json_out", default=None, metavar="OUT",
+                   help="write the marginals as JSON keyed by 'subject|object'")
+    p.add_argument("--plot", default=None, metavar="OUT.png", help="write a heatmap PNG")
+    p.add_argument("--schedule", choices=("parallel", "sequential"), default=None,
+                   help="BP schedule (default: the engine's default BPConfig, damped parallel)")
+    p.add_argument("--damping", type=float, default=None, help="BP damping in [0, 1)")
+    p.add_argument("--tol", type=float, default=None, help="BP tolerance on the belief change")
+    p.add_argument("--max-iter", type=int, default=None, help="BP iteration limit")
+    p.set_defaults(func=run_marginals)
+
+
+def _parse_entities(text: str | None) -> list[str]:
+    if text is None:
+        return list(PAPER_ENTITIES)
+    names = [t.strip().replace("_", " ") for t in text.split(",")]
+    return [n for n in names if n]
+
+
+def format_table(marginals: RelationMarginals, target: str | None = None) -> str:
+    """The marginal table as aligned text, one row per pair, probabilities to 3 decimals."""
+    from slim_fg.relation_graph.relations import RELATIONS
+
+    rows = marginals.table(target)
+    w_s = max([len("subject"), *(len(r[0]) for r in rows)])
+    w_o = max([len("object"), *(len(r[1]) for r in rows)])
+    widths = [max(9, len(r)) for r in RELATIONS]
+    head = f"{'subject':<{w_s}}  {'object':<{w_o}}  " + "  ".join(
+        f"{r:>{w}}" for r, w in zip(RELATIONS, widths))
+    lines = [head, "-" * len(head)]
+    for s, o, b in rows:
+        lines.append(f"{s:<{w_s}}  {o:<{w_o}}  " + "  ".join(
+            f"{x:>{w}.3f}" for x, w in zip(b, widths)))
+    return "\n".join(lines)
+
+
+def plot_marginals(marginals: RelationMarginals, path: str, target: str | None = None,
+                   title: str | None = None) -> None:
+    """Write a heatmap PNG (rows: pairs, columns: relations) with labels and a colour bar."""
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from slim_fg.io_utils import atomic_write
+    from slim_fg.relation_graph.relations import RELATIONS
+
+    rows = marginals.table(target)
+    data = np.array([b for _s, _o, b in rows]).reshape(len(rows), len(RELATIONS))
+    labels = [f"{s} | {o}" for s, o, _b in rows]
+    height = 1.6 + 0.2 * len(rows)
+    fig = Figure(figsize=(7.5, height), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    im = ax.imshow(data, aspect="auto", cmap="viridis", vmin=0.0, vmax=1.0,
+                   interpolation="nearest")
+    ax.set_xticks(range(len(RELATIONS)), RELATIONS, rotation=30, ha="right")
+    ax.set_yticks(range(len(labels)), labels, fontsize=7 if len(rows) > 30 else 9)
+    ax.set_xlabel("relation of subject to object")
+    ax.set_title(title or f"Relation marginals B(R_ij), KB '{marginals.prior_name}'", fontsize=10)
+    fig.colorbar(im, ax=ax, label="marginal belief", fraction=0.05, pad=0.02)
+    fig.tight_layout()
+    with atomic_write(path, "wb") as handle:
+        fig.savefig(handle, format="png")
+
+
+def run_marginals(args: argparse.Namespace) -> int:
+    """Handler of ``slim-fg kb marginals``; returns the exit status."""
+    import json
+
+    from slim_fg import __version__
+    from slim_fg.errors import SlimError
+    from slim_fg.io_utils import atomic_write
+    from slim_fg.knowledge_base.store import load_knowledge_base
+    from slim_fg.paths import default_kb_path
+    from slim_fg.relation_graph.loopy_bp import BPConfig
+    from slim_fg.relation_graph.marginals import infer_relation_marginals
+
+    kb = load_knowledge_base(args.kb)
+    phrases = _parse_entities(args.entities)
+    try:
+        entities = [kb.vocabulary.canonical(p) for p in phrases]
+        overrides = {"schedule": args.schedule, "damping": args.damping, "tol": args.tol,
+                     "max_iter": args.max_iter}
+        bp_config = BPConfig(**{k: v for k, v in overrides.items() if v is not None})
+        target = kb.vocabulary.canonical(args.target.replace("_", " ")) if args.target else None
+        marginals = infer_relation_marginals(entities, kb, bp_config)
+        if target is not None:
+            marginals.belief(target, next(n for n in marginals.names if n != target))
+    except SlimError:
+        raise
+    except (ValueError, KeyError) as exc:
+        print(f"slim-fg kb marginals: error: {exc}", file=sys.stderr)
+        return 2
+    print(format_table(marginals, target))
+    status = "converged" if marginals.converged else "NOT converged"
+    print(f"\nKB {marginals.prior_name!r}, {len(entities)} entities, loopy BP {bp_config.schedule}: "
+          f"{status} after {marginals.iterations} iterations")
+    if args.json_out:
+        doc = marginals.to_json(target)
+        doc["kb_path"] = str(args.kb if args.kb is not None else default_kb_path())
+        doc["version"] = __version__
+        with atomic_write(args.json_out, "w") as handle:
+            json.dump(doc, handle, indent=1)
+            handle.write("\n")
+    if args.plot:
+        plot_marginals(marginals, args.plot, target)
+    return 0

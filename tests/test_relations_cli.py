@@ -1,0 +1,75 @@
+"""``slim-fg kb marginals`` smoke tests (table, --json, --plot, errors)."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slim_fg.cli.main import main
+from slim_fg.cli.marginals import PAPER_ENTITIES
+from slim_fg.knowledge_base.store import load_knowledge_base
+from slim_fg.relation_graph.marginals import infer_relation_marginals
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def test_default_table_has_78_pair_rows(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["kb", "marginals"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    header = out[0].split()
+    assert header == ["subject", "object", "In", "On", "Contain", "Support", "Proximity", "Disjoint"]
+    rows = [line for line in out[2:] if line.strip() and not line.startswith("KB ")]
+    assert len(rows) == 78 == len(PAPER_ENTITIES) * 12 // 2
+    assert rows[0].startswith("sofa") and "coffee table" in rows[0]
+    assert "converged" in out[-1]
+
+
+def test_target_json_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    js, png = tmp_path / "m.json", tmp_path / "m.png"
+    argv = ["kb", "marginals", "--entities", "cup,coffee_table,Sink,kitchen", "--target", "cup",
+            "--json", str(js), "--plot", str(png)]
+    assert main(argv) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in out[2:5]] == ["cup", "cup", "cup"]
+    doc = json.loads(js.read_text())
+    assert sorted(doc["marginals"]) == ["cup|coffee table", "cup|kitchen", "cup|sink"]
+    assert doc["relations"] == ["In", "On", "Contain", "Support", "Proximity", "Disjoint"]
+    assert doc["kb"] == "default" and doc["bp"]["converged"] is True
+    kb = load_knowledge_base()
+    expect = infer_relation_marginals(["cup", "coffee table", "sink", "kitchen"], kb)
+    np.testing.assert_allclose(doc["marginals"]["cup|kitchen"], expect.belief("cup", "kitchen"),
+                               atol=1e-12)
+    data = png.read_bytes()
+    assert data[:8] == PNG_MAGIC
+    width, height = struct.unpack(">II", data[16:24])
+    assert 600 <= width <= 1200 and 150 <= height <= 800
+    assert len(data) > 10_000
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_plot_of_paper_entities_is_tall_enough(tmp_path: Path) -> None:
+    png = tmp_path / "all.png"
+    assert main(["kb", "marginals", "--plot", str(png)]) == 0
+    _width, height = struct.unpack(">II", png.read_bytes()[16:24])
+    assert height >= 78 * 15  # at least 15 px per pair row
+
+
+def test_unknown_class_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    js = tmp_path / "m.json"
+    assert main(["kb", "marginals", "--entities", "cup,spaceship", "--json", str(js)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown class 'spaceship'" in err and "known classes" in err
+    assert not js.exists()
+
+
+def test_bad_kb_and_bad_target_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    assert main(["kb", "marginals", str(bad)]) == 2
+    assert "bad.json" in capsys.readouterr().err
+    assert main(["kb", "marginals", "--entities", "cup,sink", "--target", "bed"]) == 2
+    assert "no entity named 'bed'" in capsys.readouterr().err
