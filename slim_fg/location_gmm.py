@@ -73,6 +73,9 @@ class GMMConfig:
     max_iter : EM iterations per fit.
     tol : EM convergence threshold on the per-sample log-likelihood gain.
     bic_patience : ``'bic'`` stops after this many consecutive BIC increases (>= 1).
+    bic_min_improvement : ``'bic'`` takes a larger k only if it lowers the best BIC by more than
+        this (>= 0; 10 is Kass and Raftery's "very strong" evidence). It keeps resampled
+        duplicates from splitting one cluster into two nearly identical components.
     prune_weight : ``'bayesian'`` drops components lighter than this (in [0, 1)).
     weight_concentration_prior : Dirichlet-process concentration for ``'bayesian'`` (> 0);
         small values favour few components.
@@ -86,6 +89,7 @@ class GMMConfig:
     max_iter: int = 30
     tol: float = 1e-2
     bic_patience: int = 1
+    bic_min_improvement: float = 10.0
     prune_weight: float = 0.02
     weight_concentration_prior: float = 0.01
 
@@ -287,6 +291,8 @@ def fit_location_gmm(
     """
     cfg = config if config is not None else GMMConfig()
     pos, log_w = _check_particles(positions, log_weights)
+    # Systematic resampling: with M = n_resample equal weights every particle is drawn once;
+    # duplicates (unequal weights) are what bic_min_improvement guards against.
     points = pos[systematic_resample(log_w, cfg.n_resample, rng=rng)]
 
     n_distinct = np.unique(np.round(points / _SAME_POINT_M), axis=0).shape[0]
@@ -356,7 +362,7 @@ def fit_location_gmm(
         converged = converged and bool(model.converged_)
         bic = float(model.bic(points))
         scores[k] = bic
-        if bic < best_bic:
+        if bic < best_bic - cfg.bic_min_improvement:
             best_bic = bic
             best = (
                 np.asarray(model.means_),

@@ -1,0 +1,147 @@
+"""One planning step (slim_fg.view_planning.next_view.select_next_view)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slim_fg.location_gmm import LocationGMM
+from slim_fg.view_planning import (
+    NoFeasibleViewError,
+    PlannerConfig,
+    ViewConfig,
+    camera_poses,
+    select_next_view,
+)
+
+
+def _gmm(means, weights) -> LocationGMM:
+    k = len(weights)
+    return LocationGMM(
+        means=means, covariances=np.tile(0.02 * np.eye(3), (k, 1, 1)), weights=weights
+    )
+
+
+def free(xy: np.ndarray) -> np.ndarray:
+    return np.full(len(xy), 5.0)
+
+
+def test_picks_the_heavier_nearer_component() -> None:
+    target = _gmm([[-6.0, 0.0, 0.75], [2.0, 0.0, 0.75]], [0.3, 0.7])
+    choice = select_next_view(
+        target, {}, {}, np.zeros(2), None, free, None, target_class="cup", method="direct"
+    )
+    assert choice.component == 1
+    # the best candidate is the one on the robot's side of the heavy component
+    np.testing.assert_allclose(choice.pose_xyyaw, [0.8, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(choice.T_world_camera, camera_poses(choice.pose_xyyaw, 1.0))
+    assert choice.utility == pytest.approx(0.7 + 0.1 / np.arctan(0.5 * 0.8))
+    assert np.all(choice.feasible)
+    assert choice.utility == np.max(choice.utilities)
+    assert set(choice.timings_s) == {
+        "candidates",
+        "optimization",
+        "navigation",
+        "landmarks",
+        "utility",
+        "total",
+    }
+    assert len(choice.candidates) == 16
+
+
+def test_nav_distance_callable_is_used_and_unreachable_poses_are_dropped() -> None:
+    target = _gmm([[2.0, 0.0, 0.75], [-6.0, 0.0, 0.75]], [0.7, 0.3])
+    calls = []
+
+    def nav(goals: np.ndarray) -> np.ndarray:
+        calls.append(goals.shape)
+        d = np.linalg.norm(goals, axis=1)
+        return np.where(goals[:, 0] > 0.0, np.inf, d)  # the east half is unreachable
+
+    choice = select_next_view(
+        target, {}, {}, np.zeros(2), nav, free, None, target_class="cup", method="direct"
+    )
+    assert calls == [(16, 2)]  # one call for all feasible candidates
+    assert choice.component == 1
+    assert choice.pose_xyyaw[0] <= 0.0
+    assert np.all(choice.utilities[~choice.feasible] == -np.inf)
+    assert np.all(np.isfinite(choice.utilities[choice.feasible]))
+
+
+def test_hybrid_prefers_the_side_where_a_cooccurring_landmark_is() -> None:
+    """Two equal-distance components, 0.55 / 0.45; a table (CoOccur 0.9) sits under the lighter."""
+    target = _gmm([[3.0, 0.0, 0.75], [-3.0, 0.0, 0.75]], [0.55, 0.45])
+    table = _gmm([[-3.0, 0.0, 0.7]], [1.0])
+    sofa = _gmm([[3.0, 0.0, 0.7]], [1.0])  # sits under the heavier, but never co-occurs
+    args = (
+        target,
+        {"table": table, "sofa": sofa},
+        {"table": 0.9, "sofa": 0.0},
+        np.zeros(2),
+        None,
+        free,
+        None,
+    )
+    direct = select_next_view(*args, target_class="cup", method="direct")
+    hybrid = select_next_view(*args, target_class="cup", method="hybrid")
+    assert direct.component == 0
+    assert hybrid.component == 1
+    assert np.all(hybrid.utilities >= direct.utilities)
+    assert hybrid.landmark_bonus[hybrid.index] == pytest.approx(0.9)
+    assert np.all(hybrid.landmark_bonus[hybrid.candidates.component == 0] == 0.0)
+    assert np.all(direct.landmark_bonus == 0.0)
+
+
+def test_region_callable_gets_the_class_names() -> None:
+    seen: set[str] = set()
+
+    def region(T: np.ndarray, points: np.ndarray, class_name: str) -> np.ndarray:
+        seen.add(class_name)
+        return np.ones(len(points), dtype=bool)
+
+    target = _gmm([[1.0, 1.0, 0.75]], [1.0])
+    select_next_view(
+        target,
+        {"table": _gmm([[1.0, 1.0, 0.4]], [1.0])},
+        {"table": 0.5},
+        np.zeros(2),
+        None,
+        free,
+        region,
+        target_class="cup",
+    )
+    assert seen == {"cup", "table"}
+
+
+def test_fallback_radius_then_error() -> None:
+    target = _gmm([[0.0, 0.0, 0.75]], [1.0])
+
+    # free only in a ring 1.6-2.0 m from the mean, flat (no gradient to follow) inside it: the
+    # 1.2 m and 0.84 m circles fail, the 1.8 m fallback works
+    def ring(xy: np.ndarray) -> np.ndarray:
+        r = np.linalg.norm(xy, axis=1)
+        return np.where(r < 1.6, -1.0, 0.2 - np.abs(r - 1.8))
+
+    cfg = PlannerConfig(view=ViewConfig(radius_m=1.2, n_candidates=8))
+    choice = select_next_view(
+        target, {}, {}, np.array([3.0, 0.0]), None, ring, None, cfg, target_class="cup"
+    )
+    assert choice.radius_m == pytest.approx(1.8)
+    assert np.all(ring(choice.candidates.poses_xyyaw[choice.feasible, :2]) > 0.0)
+    walls = lambda xy: np.full(len(xy), -1.0)  # noqa: E731
+    with pytest.raises(NoFeasibleViewError, match="no feasible view pose for 'cup'"):
+        select_next_view(target, {}, {}, np.zeros(2), None, walls, None, target_class="cup")
+
+
+def test_bad_input_raises() -> None:
+    target = _gmm([[0.0, 0.0, 0.75]], [1.0])
+    with pytest.raises(ValueError, match="method must be"):
+        select_next_view(
+            target, {}, {}, np.zeros(2), None, free, None, target_class="cup", method="x"
+        )  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="robot_xy"):
+        select_next_view(target, {}, {}, np.zeros(3), None, free, None, target_class="cup")
+    with pytest.raises(ValueError, match=r"cooccurrence lacks landmarks \['table'\]"):
+        select_next_view(
+            target, {"table": target}, {}, np.zeros(2), None, free, None, target_class="cup"
+        )
