@@ -64,7 +64,10 @@ def test_straight_line_where_visible():
     grid = _fence_grid()
     field = grid.distances_from([2.0, 1.0])
     goals = np.array([[2.0, 5.0], [4.0, 2.0], [1.0, 1.0]])
-    assert_allclose(field.at(goals), np.hypot(*(goals - [2.0, 1.0]).T), rtol=1e-12)
+    straight = np.hypot(*(goals - [2.0, 1.0]).T)
+    assert_allclose(field.at(goals, line_of_sight=True), straight, rtol=1e-12)
+    graph = field.at(goals)  # graph estimate: never shorter, at most 3 % + a cell longer
+    assert np.all(graph >= straight - 1e-12) and np.all(graph <= 1.03 * straight + RES)
     assert field.path_to([4.0, 2.0]).shape == (2, 2)
 
 

@@ -270,16 +270,23 @@ class NavigationGrid:
     def segment_free(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.bool_]:
         """(n,) True where the straight segments a (n, 2) -> b (n, 2) run through free cells only.
 
-        Sampled every quarter cell, all segments at once.
+        Each segment is sampled every half cell (ragged: short segments get few samples), all
+        segments in one vectorised lookup.
         """
         a, b = _as_xy(a), _as_xy(b)
         a = np.broadcast_to(a, b.shape) if a.shape[0] == 1 else a
+        n = b.shape[0]
+        if n == 0:
+            return np.zeros(0, dtype=bool)
         length = np.linalg.norm(b - a, axis=1)
-        n_steps = int(np.ceil(length.max(initial=0.0) / (0.25 * self.resolution_m))) + 1
-        t = np.linspace(0.0, 1.0, max(n_steps, 2))  # (s,)
-        points = a[:, None, :] + (b - a)[:, None, :] * t[None, :, None]  # (n, s, 2)
-        free = self.is_free(points.reshape(-1, 2)).reshape(points.shape[:2])
-        return np.asarray(free.all(axis=1))
+        counts = np.ceil(length / (0.5 * self.resolution_m)).astype(np.int64) + 1  # >= 1 each
+        owner = np.repeat(np.arange(n), counts)
+        starts = np.cumsum(counts) - counts
+        step = np.arange(owner.size) - starts[owner]
+        t = step / np.maximum(counts[owner] - 1, 1)
+        points = a[owner] + (b - a)[owner] * t[:, None]
+        free = self.is_free(points)
+        return np.asarray(np.logical_and.reduceat(free, starts))
 
     # --- graph search ----------------------------------------------------------------------
     @cached_property
@@ -370,20 +377,22 @@ class DistanceField:
         goals_xy: NDArray[np.float64],
         *,
         snap: bool = False,
-        line_of_sight: bool = True,
+        line_of_sight: bool = False,
     ) -> NDArray[np.float64]:
         """Path lengths [m] from the start to many goals (no new search).
 
         ``length = D[goal cell] + |goal - centre(goal cell)| + |start - centre(start cell)|``,
         ``|goal - start|`` within the start cell, and (``line_of_sight``) the straight distance
-        wherever the straight segment is free (then exact).
+        wherever the straight segment is free (then exact; costs a segment test per goal, about
+        30 times the lookup).
 
         Parameters
         ----------
         goals_xy : (n, 2) goals [m].
         snap : move goals inside inflated obstacles to the nearest free cell first; otherwise
             they get inf.
-        line_of_sight : use the straight-line distance where the segment is free.
+        line_of_sight : use the straight-line distance where the segment is free (default off:
+            the graph value is within about 3 % of it).
 
         Returns
         -------
