@@ -52,6 +52,7 @@ FORMAT_KIND: dict[str, CorpusKind] = {
 DEFAULT_TEXT_COLUMNS: tuple[str, ...] = ("caption", "text")
 
 _HEAD_BYTES = 65536
+_BINARY_BAD_FRACTION = 0.05
 _MAX_BAD_EXAMPLES = 5
 csv.field_size_limit(1 << 24)
 
@@ -125,15 +126,16 @@ def _check_text_head(path: Path, head: bytes) -> str:
         raise CorpusError(f"{path}: empty corpus file (no text)")
     if b"\x00" in head:
         raise CorpusError(f"{path}: binary file (NUL bytes), not a text corpus")
-    try:
-        return head.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        # A multi-byte character cut at the end of the head is fine.
-        if len(head) == _HEAD_BYTES and exc.start >= len(head) - 3:
-            return head[: exc.start].decode("utf-8")
+    text = head.decode("utf-8", errors="replace")
+    bad = text.count("\ufffd")
+    # A multi-byte character cut at the end of the head is fine; a few bad bytes are bad lines
+    # (reported by line); many mean the file is not text at all.
+    if bad > max(2, _BINARY_BAD_FRACTION * len(text)):
         raise CorpusError(
-            f"{path}: binary or non-UTF-8 file (bad byte at offset {exc.start}), not a text corpus"
-        ) from exc
+            f"{path}: binary or non-UTF-8 file ({bad} undecodable bytes in the first "
+            f"{len(head)} bytes), not a text corpus"
+        )
+    return text
 
 
 def _is_number(text: str) -> bool:

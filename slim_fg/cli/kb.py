@@ -1,0 +1,181 @@
+"""``slim-fg kb``: build and inspect commonsense knowledge bases.
+
+``slim-fg kb build [CORPUS ...] --out KB.json`` mines relation frequencies (no CORPUS: the bundled
+corpus in ``knowledge/corpus``); ``slim-fg kb show [KB.json]`` prints a table, or one pair as JSON
+with ``--pair A B --json``. ``slim-fg kb marginals`` is added by :mod:`slim_fg.cli.marginals`
+when that module exists.
+
+Exit codes: 0 success; 2 bad input (unreadable / binary / empty corpus, malformed line,
+unknown class, malformed vocabulary or KB), with one message on stderr and no output file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``kb`` command (``build``, ``show`` and, if available, ``marginals``)."""
+    kb_parser = subparsers.add_parser(
+        "kb",
+        help="build or inspect a commonsense knowledge base",
+        description="Mine relation frequencies between household classes from a corpus (F_CS).",
+    )
+    kb_sub = kb_parser.add_subparsers(dest="kb_command", metavar="KB_COMMAND")
+    kb_sub.required = True
+
+    build = kb_sub.add_parser(
+        "build",
+        help="mine a corpus into a knowledge-base JSON file",
+        description=(
+            "Mine relation phrases ('cup on the table', 'kitchen with a sink', ...) between the "
+            "vocabulary's classes and write the knowledge base. Without CORPUS, the bundled "
+            "corpus (knowledge/corpus) is used."
+        ),
+    )
+    build.add_argument("corpus", nargs="*", metavar="CORPUS", help="corpus files (.gz is fine)")
+    build.add_argument(
+        "--format",
+        choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet"),
+        default=None,
+        help="corpus format (default: detected from each file)",
+    )
+    build.add_argument(
+        "--text-column",
+        default=None,
+        metavar="C",
+        help="CSV column holding the caption (default: 'caption' or 'text')",
+    )
+    build.add_argument(
+        "--vocabulary", default=None, metavar="V", help="vocabulary YAML (default: bundled)"
+    )
+    build.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    build.add_argument(
+        "--skip-bad-lines",
+        action="store_true",
+        help="skip and count malformed lines instead of failing",
+    )
+    build.add_argument("--name", default=None, help="KB name (default: the output file's stem)")
+    build.add_argument("--out", required=True, metavar="KB.json", help="output file")
+    build.set_defaults(func=_build)
+
+    show = kb_sub.add_parser(
+        "show",
+        help="print a knowledge base as a table, or one pair as JSON",
+        description="Print relation distributions, counts and support of a knowledge base.",
+    )
+    show.add_argument(
+        "kb", nargs="?", default=None, metavar="KB.json", help="KB file (default: bundled)"
+    )
+    show.add_argument(
+        "--pair", nargs=2, metavar=("SUBJECT", "OBJECT"), help="show one ordered pair"
+    )
+    show.add_argument("--subject", default=None, help="only pairs with this subject")
+    show.add_argument(
+        "--limit", type=int, default=30, metavar="N", help="rows of the table (by support)"
+    )
+    show.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    show.set_defaults(func=_show)
+
+    _m: Any
+    try:
+        from slim_fg.cli import marginals as _m
+    except ModuleNotFoundError:
+        _m = None
+    if _m is not None:
+        _m.register(kb_sub)
+
+
+def _build(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from slim_fg.knowledge_base import build_knowledge_base, bundled_corpora, save_knowledge_base
+
+    corpora = [Path(p) for p in args.corpus] if args.corpus else bundled_corpora()
+    out = Path(args.out)
+    bar = None
+    progress = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(desc="mining", unit=" records", unit_scale=True, file=sys.stderr)
+        progress = bar.update
+    try:
+        kb = build_knowledge_base(
+            corpora,
+            vocabulary=args.vocabulary,
+            jobs=args.jobs,
+            format=args.format,
+            text_column=args.text_column,
+            skip_bad_lines=args.skip_bad_lines,
+            name=args.name or out.stem,
+            progress=progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    save_knowledge_base(kb, out)
+    for info in kb.provenance["corpora"]:
+        if info["lines_skipped"]:
+            print(
+                f"slim-fg kb build: skipped {info['lines_skipped']} malformed line(s) "
+                f"of {info['file']}",
+                file=sys.stderr,
+            )
+    n = len(kb.classes)
+    print(
+        f"wrote {out}: {n} classes, {n * (n - 1) // 2} pairs, "
+        f"{kb.provenance['captions']} records from {len(corpora)} corpus file(s)"
+    )
+    return 0
+
+
+def _fmt_row(cells: list[str], widths: list[int]) -> str:
+    return "  ".join(c.ljust(w) if k < 2 else c.rjust(w) for k, (c, w) in enumerate(zip(cells, widths)))
+
+
+def _show(args: argparse.Namespace) -> int:
+    from slim_fg.errors import KnowledgeBaseError
+    from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.relation_graph.relations import RELATIONS
+
+    kb = load_knowledge_base(args.kb)
+    if args.limit < 1:
+        raise KnowledgeBaseError(f"--limit must be >= 1, got {args.limit}")
+    if args.pair:
+        pairs = [tuple(args.pair)]
+    else:
+        k = len(kb.classes)
+        subject = kb.index(args.subject) if args.subject else None
+        cand = [
+            (i, j)
+            for i in range(k)
+            for j in range(k)
+            if i != j and (i < j if subject is None else i == subject)
+        ]
+        cand.sort(key=lambda p: (-int(kb.support_array[p]), p))
+        pairs = [(kb.classes[i], kb.classes[j]) for i, j in cand[: args.limit]]
+    records = [kb.pair_record(a, b) for a, b in pairs]
+    if args.json:
+        payload: Any = records[0] if args.pair else records
+        sys.stdout.write(json.dumps(payload) + "\n")
+        return 0
+    prov = kb.provenance
+    files = ", ".join(c.get("file", "?") for c in prov.get("corpora", []))
+    print(f"knowledge base {kb.name!r}: {len(kb.classes)} classes; {prov.get('captions', '?')} records from {files}")
+    header = ["subject", "object", *RELATIONS, "support"]
+    rows = [
+        [r["subject"], r["object"], *(f"{r['frequencies'][lab]:.3f}" for lab in RELATIONS), str(r["support"])]
+        for r in records
+    ]
+    widths = [max(len(h), *(len(row[c]) for row in rows)) for c, h in enumerate(header)]
+    print(_fmt_row(header, widths))
+    for row in rows:
+        print(_fmt_row(row, widths))
+    if args.pair:
+        counts = records[0]["counts"]
+        print("counts: " + ", ".join(f"{lab} {counts[lab]:g}" for lab in RELATIONS))
+    return 0

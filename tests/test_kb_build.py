@@ -1,0 +1,170 @@
+"""End-to-end: bundled corpus -> default KB, determinism, jobs, file format, CLI."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slim_fg.cli.main import main
+from slim_fg.errors import KnowledgeBaseError
+from slim_fg.knowledge_base import build as build_module
+from slim_fg.knowledge_base import (
+    build_knowledge_base,
+    load_knowledge_base,
+    save_knowledge_base,
+)
+from slim_fg.paths import default_kb_path
+from slim_fg.relation_graph.relations import RELATIONS, invert_distribution
+
+DATA = Path(__file__).parent / "data" / "kb"
+R = {label: k for k, label in enumerate(RELATIONS)}
+
+
+def test_bundled_build_reproduces_default_kb(tmp_path: Path) -> None:
+    out = tmp_path / "default.json"
+    assert main(["kb", "build", "--out", str(out)]) == 0
+    assert out.read_bytes() == default_kb_path().read_bytes()
+
+
+def test_default_kb_orderings() -> None:
+    kb = load_knowledge_base()
+    laptop_desk = kb.distribution("laptop", "desk")
+    assert laptop_desk[R["On"]] > laptop_desk[R["In"]]
+    bed_bedroom = kb.distribution("bed", "bedroom")
+    assert bed_bedroom[R["In"]] > bed_bedroom[R["On"]]
+    toilet = kb.distribution("toilet", "bathroom")
+    assert int(np.argmax(toilet)) == R["In"]
+    assert int(np.argmax(kb.distribution("bathroom", "toilet"))) == R["Contain"]
+    cup_table = kb.distribution("cup", "table")
+    assert cup_table[R["On"]] > max(cup_table[R["In"]], cup_table[R["Proximity"]])
+    # coffee machine is rare in COCO: the back-off still ranks the kitchen first among rooms
+    rooms = ["kitchen", "bedroom", "bathroom", "living room"]
+    coffee = [kb.distribution("coffee machine", r)[R["In"]] for r in rooms]
+    assert int(np.argmax(coffee)) == 0
+    assert kb.distribution("laptop", "sink")[R["Disjoint"]] > 0.9
+
+
+def test_default_kb_is_complete_and_inverse() -> None:
+    kb = load_knowledge_base()
+    dist = kb.distribution_matrix()
+    off = ~np.eye(len(kb.classes), dtype=bool)
+    np.testing.assert_allclose(dist.sum(axis=-1)[off], 1.0, atol=1e-9)
+    np.testing.assert_array_equal(dist.transpose(1, 0, 2), invert_distribution(dist))
+    np.testing.assert_array_equal(kb.distribution("Couch", "TV"), invert_distribution(kb.distribution("tv", "sofa")))
+    assert kb.vocabulary.canonical("coffee maker") == "coffee machine"
+    assert len(kb.provenance["corpora"]) == 4
+    with pytest.raises(KnowledgeBaseError, match="same class"):
+        kb.distribution("mug", "cup")
+
+
+def test_jobs_two_equals_jobs_one_and_determinism(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(build_module, "CHUNK_RECORDS", 37)  # many chunks
+    corpora = [DATA / "coco_tiny.json", DATA / "sentences.txt", DATA / "queries.tsv", DATA / "conceptnet_tiny.tsv"]
+    csv_spec = build_module.CorpusSpec(DATA / "coco_val2017_prompts.csv", text_column="prompt")
+    one = build_knowledge_base([*corpora, csv_spec], jobs=1)
+    two = build_knowledge_base([*corpora, csv_spec], jobs=2)
+    save_knowledge_base(one, tmp_path / "one.json")
+    save_knowledge_base(two, tmp_path / "two.json")
+    again = build_knowledge_base([*corpora, csv_spec], jobs=1)
+    save_knowledge_base(again, tmp_path / "again.json")
+    assert (tmp_path / "one.json").read_bytes() == (tmp_path / "two.json").read_bytes()
+    assert (tmp_path / "one.json").read_bytes() == (tmp_path / "again.json").read_bytes()
+
+
+def test_save_load_round_trip(tmp_path: Path) -> None:
+    kb = build_knowledge_base([DATA / "sentences.txt"], name="tiny")
+    path = save_knowledge_base(kb, tmp_path / "kb.json")
+    loaded = load_knowledge_base(path)
+    assert loaded.name == "tiny" and loaded.classes == kb.classes
+    np.testing.assert_array_equal(loaded.distribution_array, kb.distribution_array)
+    np.testing.assert_array_equal(loaded.counts_array, kb.counts_array)
+    save_knowledge_base(loaded, tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_bytes() == path.read_bytes()
+    data = json.loads(path.read_text())
+    assert data["schema_version"] == 1 and data["relations"] == list(RELATIONS)
+    prov = data["provenance"]["corpora"][0]
+    assert prov["file"] == "sentences.txt" and prov["lines_read"] == 14 and len(prov["sha256"]) == 64
+    assert data["vocabulary"]["sha256"] == kb.vocabulary_sha256 != ""
+
+
+def test_cli_show_pair_json(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["kb", "show", "--pair", "Mugs", "table", "--json"]) == 0
+    out = capsys.readouterr().out
+    record = json.loads(out)
+    assert out.count("\n") == 1
+    assert list(record) == ["subject", "object", "frequencies", "counts", "support"]
+    assert record["subject"] == "cup" and record["object"] == "table"
+    assert list(record["frequencies"]) == list(RELATIONS)
+    kb = load_knowledge_base()
+    assert record["frequencies"]["On"] == kb.distribution("cup", "table")[R["On"]]
+    assert record["support"] == kb.support("cup", "table") > 0
+    assert main(["kb", "show", "--limit", "3"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[1].split()[:3] == ["subject", "object", "In"] and len(table) == 5
+
+
+def test_cli_build_prompt_csv(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A real caption CSV whose caption column is named 'prompt'."""
+    out = tmp_path / "p.json"
+    args = ["kb", "build", str(DATA / "coco_val2017_prompts.csv"), "--text-column", "prompt"]
+    assert main([*args, "--out", str(out)]) == 0
+    kb = load_knowledge_base(out)
+    assert kb.name == "p"
+    assert kb.provenance["corpora"][0]["records"] == 400
+    toilet = kb.distribution("toilet", "bathroom")
+    assert toilet[R["In"]] > toilet[R["Proximity"]] > toilet[R["On"]] == 0
+    sink = kb.distribution("sink", "kitchen")
+    assert sink[R["In"]] > sink[R["Proximity"]]
+    assert main([*args, "--jobs", "2", "--out", str(tmp_path / "p2.json")]) == 0
+    assert (tmp_path / "p2.json").read_bytes().replace(b'"p2"', b'"p"') == out.read_bytes()
+
+
+def _fails(argv: list[str], capsys: pytest.CaptureFixture[str], pattern: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and pattern in err, err
+
+
+def test_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out.json"
+    build = ["kb", "build", "--out", str(out)]
+    binary = tmp_path / "b.txt"
+    binary.write_bytes(b"\x00\x01\x02" * 100)
+    _fails([*build, str(binary)], capsys, "binary file")
+    empty = tmp_path / "e.txt"
+    empty.write_text("")
+    _fails([*build, str(empty)], capsys, "empty corpus")
+    _fails([*build, str(tmp_path / "missing.txt")], capsys, "cannot read corpus")
+    broken = tmp_path / "broken.csv"
+    shutil.copy(DATA / "coco_val2017_prompts.csv", broken)
+    with broken.open("a") as handle:
+        handle.write('9,"unterminated\n')
+    _fails([*build, str(broken), "--text-column", "prompt"], capsys, "broken.csv:402:")
+    _fails([*build, str(broken), "--text-column", "caption"], capsys, "no text column named 'caption'")
+    assert not out.exists()
+    assert main([*build, str(broken), "--text-column", "prompt", "--skip-bad-lines"]) == 0
+    assert "skipped 1 malformed line(s) of broken.csv" in capsys.readouterr().err
+    assert load_knowledge_base(out).provenance["corpora"][0]["lines_skipped"] == 1
+    out.unlink()
+
+    vocab = tmp_path / "v.yaml"
+    vocab.write_text("schema_version: 1\nclasses:\n  - {name: cup, category: thing, size_class: small, size_m: [1, 1, 1]}\n")
+    _fails([*build, str(DATA / "sentences.txt"), "--vocabulary", str(vocab)], capsys, "classes[0].category")
+    assert not out.exists()
+
+    _fails(["kb", "show", "--pair", "cup", "spaceship"], capsys, "unknown class 'spaceship'")
+    bad_kb = tmp_path / "bad.json"
+    bad_kb.write_text('{"format": "slim-fg knowledge base", "schema_version": 1,')
+    _fails(["kb", "show", str(bad_kb)], capsys, "bad.json:1: not valid JSON")
+    data = json.loads(default_kb_path().read_text())
+    data["pairs"][3]["distribution"][0] += 0.5
+    bad_kb.write_text(json.dumps(data))
+    _fails(["kb", "show", str(bad_kb)], capsys, "pairs[3].distribution: must sum to 1")
+    data["schema_version"] = 99
+    bad_kb.write_text(json.dumps(data))
+    _fails(["kb", "show", str(bad_kb)], capsys, "schema_version")
+    _fails(["kb", "show", str(binary)], capsys, "b.txt")
