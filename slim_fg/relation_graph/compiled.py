@@ -228,8 +228,10 @@ class CompiledFactorGraph:
                 tables = tables.reshape((1, *shape))
             if tables.ndim != arity + 1 or tables.shape[1:] != shape or tables.shape[0] not in (1, n_f):
                 raise FactorGraphError(
-                    f"group {gi} (factors {start}..{start + n_f - 1}): tables have shape "
-                    f"{list(tables.shape)}; expected ({n_f} or 1, {', '.join(map(str, shape))})"
+                    f"group {gi} (factors {start}..{start + n_f - 1}, first scope "
+                    f"{[names[v] for v in scopes[0]]} with cardinalities {list(shape)}): tables "
+                    f"have shape {list(tables.shape)}; expected "
+                    f"({n_f if n_f == 1 else f'{n_f} or 1'}, {', '.join(map(str, shape))})"
                 )
             _check_values(tables, names, scopes, start)
             ids = np.arange(start, start + n_f, dtype=np.int64)
@@ -381,7 +383,7 @@ def _check_values(
         f = t if tables.shape[0] > 1 else 0
         raise FactorGraphError(
             f"factor {start + f} over {[names[v] for v in scopes[f]]}: table has non-finite or "
-            f"negative entries (min {float(np.nanmin(flat[t])):.3g}); potentials must be >= 0"
+            f"negative entries (min {float(np.min(np.nan_to_num(flat[t], nan=-np.inf))):.3g}); potentials must be >= 0"
         )
     zero = ~(flat > 0).any(1)
     if zero.any():
