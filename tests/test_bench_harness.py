@@ -304,3 +304,39 @@ def test_process_pool_survives_a_dying_worker_and_resumes(scene_file, tmp_path):
     )
     assert second.n_skipped == first.n_run and second.complete
     assert without_wall_time(second.records) == reference_records(scene_file, tmp_path)
+
+
+def test_placements_are_read_from_the_scene_file(tmp_path):
+    scene_file = pytest.importorskip("slim_fg.scene.scene_file")
+    from slim_fg.benchmark.harness import scene_n_placements
+    from slim_fg.scene.model import Box, Placement, Room, Scene, SceneObject
+
+    table = SceneObject("table", "table", Box([2.0, 0.0, 0.375], [1.0, 0.8, 0.75]))
+    cup = SceneObject(
+        "cup",
+        "cup",
+        Box([2.0, 0.0, 0.8], [0.1, 0.1, 0.1]),
+        is_target=True,
+        placements=(
+            Placement([2.0, 0.0, 0.8], support="table"),
+            Placement([2.2, 0.2, 0.8], support="table"),
+        ),
+    )
+    scene = Scene(
+        name="tiny",
+        source="test",
+        bounds_min=[-1.0, -2.0, 0.0],
+        bounds_max=[4.0, 2.0, 2.5],
+        rooms=(Room("kitchen", "kitchen", [[-1, -2], [4, -2], [4, 2], [-1, 2]]),),
+        objects=(table, cup),
+    )
+    path = str(scene_file.save_scene(scene, tmp_path / "tiny.yaml"))
+    assert scene_n_placements(path, "cup") == 2
+    with pytest.raises(
+        BenchmarkError, match=r"no target of class 'laptop'; its targets are \['cup'\]"
+    ):
+        scene_n_placements(path, "laptop")
+    specs = plan_episodes(
+        BenchmarkConfig(scenes=(path,), targets=("cup",), methods="uds", trials=3)
+    )
+    assert [s.placement for s in specs] == [0, 1, 0]

@@ -19,6 +19,7 @@ malformed line is an error naming the file and line.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import json
@@ -278,6 +279,17 @@ class BenchmarkConfig:
         }
 
 
+@functools.lru_cache(maxsize=16)
+def load_scene_cached(scene_path: str) -> Any:
+    """``slim_fg.scene.scene_file.load_scene(scene_path)``, loaded once per path and process.
+
+    Raises ImportError if the scene loader is not available.
+    """
+    from slim_fg.scene.scene_file import load_scene
+
+    return load_scene(scene_path)
+
+
 def scene_n_placements(scene_path: str, target: str) -> int:
     """Number of placements of ``target`` in the scene file (1 if the scene loader is missing).
 
@@ -285,11 +297,10 @@ def scene_n_placements(scene_path: str, target: str) -> int:
     :class:`BenchmarkError` if the scene has no target of that class.
     """
     try:
-        from slim_fg.scene.scene_file import load_scene
+        scene = load_scene_cached(scene_path)
     except ImportError:
         logger.warning("slim_fg.scene.scene_file is not available; assuming 1 placement")
         return 1
-    scene = load_scene(scene_path)
     try:
         return max(1, len(scene.target(target).placements))
     except KeyError:

@@ -26,7 +26,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from slim_fg.benchmark.harness import METHOD_LABELS, read_trajectory
+from slim_fg.benchmark.harness import METHOD_LABELS, METHODS, load_scene_cached, read_trajectory
 from slim_fg.benchmark.metrics import (
     HIGHER_IS_BETTER,
     METRIC_LABELS,
@@ -186,11 +186,20 @@ def write_tables(summaries: Sequence[CellSummary], out_dir: str | os.PathLike[st
 # --- figures -----------------------------------------------------------------------------------
 
 
+def _method_rank(method: str) -> tuple[int, str]:
+    return (METHODS.index(method) if method in METHODS else len(METHODS), method)
+
+
 def _method_colors(methods: Sequence[str]) -> dict[str, Any]:
+    """One colour per method, the same in every figure (by the method's place in METHODS)."""
     from matplotlib import colormaps
 
     cmap = colormaps["tab10"]
-    return {m: cmap(i % 10) for i, m in enumerate(methods)}
+    ranked = sorted(set(methods) - set(METHODS))
+    return {
+        m: cmap((METHODS.index(m) if m in METHODS else len(METHODS) + ranked.index(m)) % 10)
+        for m in methods
+    }
 
 
 def _load_scene(scene_path: str | None) -> Any:
@@ -198,11 +207,9 @@ def _load_scene(scene_path: str | None) -> Any:
     if scene_path is None:
         return None
     try:
-        from slim_fg.scene.scene_file import load_scene
+        return load_scene_cached(scene_path)
     except ImportError:
         return None
-    try:
-        return load_scene(scene_path)
     except Exception as exc:  # a figure without a map beats no figure
         logger.warning("cannot load %s for the path figure: %s", scene_path, exc)
         return None
@@ -267,12 +274,16 @@ def plot_paths(
 
     chosen = [r for r in records if int(r["trial"]) == trial]
     targets = list(dict.fromkeys(str(r["target"]) for r in chosen))
-    methods = list(dict.fromkeys(str(r["method"]) for r in chosen))
+    methods = sorted({str(r["method"]) for r in chosen}, key=_method_rank)
     scene = _load_scene(scene_path)
     colors = _method_colors(methods)
     rows, cols = max(1, len(targets)), max(1, len(methods))
-    figure = Figure(figsize=(3.2 * cols, 3.2 * rows), constrained_layout=True)
+    # fixed margins: constrained layout would cost seconds on a 3 x 5 grid
+    figure = Figure(figsize=(3.0 * cols, 3.3 * rows))
     axes = figure.subplots(rows, cols, squeeze=False)
+    figure.subplots_adjust(
+        left=0.04, right=0.99, bottom=0.03, top=1.0 - 0.75 / (3.3 * rows), wspace=0.25, hspace=0.35
+    )
     by_cell = {(str(r["target"]), str(r["method"])): r for r in chosen}
     for i, target in enumerate(targets):
         for j, method in enumerate(methods):
@@ -333,8 +344,11 @@ def plot_metrics(summaries: Sequence[CellSummary], out_path: str | os.PathLike[s
     metrics = [m for m in METRICS if any(c.metric(m) is not None for c in summaries)]
     colors = _method_colors(methods)
     rows, cols = max(1, len(metrics)), max(1, len(targets))
-    figure = Figure(figsize=(2.6 * cols + 1.0, 1.9 * rows), constrained_layout=True)
+    figure = Figure(figsize=(2.6 * cols + 1.0, 1.9 * rows + 1.0))
     axes = figure.subplots(rows, cols, squeeze=False)
+    figure.subplots_adjust(
+        left=0.12, right=0.98, bottom=1.0 / (1.9 * rows + 1.0), top=0.96, wspace=0.3, hspace=0.25
+    )
     for j, target in enumerate(targets):
         for i, metric in enumerate(metrics):
             ax = axes[i][j]
