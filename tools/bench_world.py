@@ -179,23 +179,23 @@ def main(argv: list[str] | None = None) -> int:
             f"{t_near * 1e3:.2f} ms/test; {100 * region.contains(T0, near, 'sofa').mean():.1f} % in E",
         )
     )
-    # Reference: one ray per point through the same caster, in a Python loop (1000 points).
-    T = poses[0]
-    caster = geometry.raycaster_without("cup")
-    subset = points[:1000]
+    # Reference: one ray per point through the same caster, in a Python loop (1000 points of
+    # the in-front cloud, where most points need a ray).
+    caster = geometry.raycaster_without("sofa")
+    subset = near[:1000]
 
     def reference() -> None:
         for p in subset:
-            region_ref_one(region, caster, T, p)
+            region_ref_one(region, caster, T0, p, "large")
 
     t_ref = best_of(reference, 1) / 1000 * 10_000
-    agree = np.array([region_ref_one(region, caster, T, p) for p in subset])
-    assert np.array_equal(agree, region.contains(T, subset, "cup"))
+    agree = np.array([region_ref_one(region, caster, T0, p, "large") for p in subset])
+    assert np.array_equal(agree, region.contains(T0, subset, "sofa"))
     rows.append(
         (
-            "  reference: one ray per point (Python loop)",
+            "  reference: one ray per point (Python loop), same cloud",
             f"{t_ref * 1e3:.0f} ms per 10 000",
-            f"vectorised is {t_ref / results['cup']:.0f}x faster",
+            f"vectorised is {t_ref / t_near:.0f}x faster (same answers)",
         )
     )
 
@@ -228,14 +228,17 @@ def main(argv: list[str] | None = None) -> int:
             "straight-line distance where the segment is free",
         )
     )
-    few = grid.snap_to_free(goals[:50])
-    t_per_goal = best_of(lambda: [grid.distances_from(g) for g in few], 1) / 50
+    few = grid.snap_to_free(goals[:20])
+    t_astar = best_of(lambda: [astar_length(grid, start, g) for g in few], 1) / len(few)
+    check = np.array([astar_length(grid, start, g) for g in few[:5]])
+    cells = grid.cell_of(few[:5])[0]
+    assert np.allclose(check, field.cell_distance_m[cells[:, 0], cells[:, 1]])
     rows.append(
         (
-            "  reference: one Dijkstra per goal",
-            f"{t_per_goal * 1e3:.1f} ms/goal",
-            f"one pass for N goals beats N passes for N >= {max(1, int(np.ceil((t_pass + t_at) / t_per_goal)))}; "
-            f"10 000 goals: {t_per_goal * 10_000 / (t_pass + t_at):,.0f}x",
+            "  reference: A* per goal (heapq, same graph)",
+            f"{t_astar * 1e3:.1f} ms/goal",
+            f"one pass + lookups for 10 000 goals is {t_astar * 10_000 / (t_pass + t_at):,.0f}x "
+            f"faster; break-even at {max(1, int(np.ceil((t_pass + t_at) / t_astar)))} goals",
         )
     )
     path = field.path_to(free[-1])
@@ -252,11 +255,11 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def region_ref_one(region, caster, T, p) -> bool:  # type: ignore[no-untyped-def]
-    """Obviously correct E test of one point for class cup (reference for the benchmark)."""
+def region_ref_one(region, caster, T, p, size_class) -> bool:  # type: ignore[no-untyped-def]
+    """Obviously correct E test of one point (reference for the benchmark)."""
     sensor = region.sensor
     d = float(np.linalg.norm(p - T[:3, 3]))
-    if not sensor.min_range_m <= d <= sensor.range_for("small"):
+    if not sensor.min_range_m <= d <= sensor.range_for(size_class):
         return False
     q = (p - T[:3, 3]) @ T[:3, :3]
     if not (q[0] > 0 and abs(q[1]) <= q[0] * region.camera.tan_half_h
@@ -264,6 +267,42 @@ def region_ref_one(region, caster, T, p) -> bool:  # type: ignore[no-untyped-def
         return False
     hit = caster.cast(T[:3, 3], ((p - T[:3, 3]) / d)[None, :])
     return bool(hit.t_hit_m[0] >= d - region.visibility_margin_m)
+
+
+_SYMMETRIC: dict[int, object] = {}
+
+
+def astar_length(grid: NavigationGrid, start_xy: np.ndarray, goal_xy: np.ndarray) -> float:
+    """Graph distance between the cells of two points by A* (Euclidean heuristic), per goal."""
+    import heapq
+    import math
+
+    if id(grid) not in _SYMMETRIC:
+        sym = grid.graph.maximum(grid.graph.T).tocsr()
+        _SYMMETRIC[id(grid)] = (sym.indptr.tolist(), sym.indices.tolist(), sym.data.tolist())
+    indptr, indices, data = _SYMMETRIC[id(grid)]  # type: ignore[misc]
+    ny = grid.shape[1]
+    s_cell, g_cell = grid.cell_of(np.vstack([start_xy, goal_xy]))[0]
+    source, target = int(s_cell[0] * ny + s_cell[1]), int(g_cell[0] * ny + g_cell[1])
+    gi, gj, res = int(g_cell[0]), int(g_cell[1]), grid.resolution_m
+
+    def h(node: int) -> float:
+        return res * math.hypot(node // ny - gi, node % ny - gj)
+
+    best = {source: 0.0}
+    heap = [(h(source), 0.0, source)]
+    while heap:
+        _, g, node = heapq.heappop(heap)
+        if node == target:
+            return g
+        if g > best.get(node, np.inf):
+            continue
+        for k in range(indptr[node], indptr[node + 1]):
+            nb, ng = indices[k], g + data[k]
+            if ng < best.get(nb, math.inf):
+                best[nb] = ng
+                heapq.heappush(heap, (ng + h(nb), ng, nb))
+    return float("inf")
 
 
 if __name__ == "__main__":
