@@ -66,15 +66,15 @@ def brute_force_marginals(
 
 
 def pgmpy_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
-    """Marginals by pgmpy ``VariableElimination`` (one query per variable)."""
+    """Marginals by pgmpy ``VariableElimination`` (one ``joint=False`` query for all variables)."""
     from pgmpy.inference import VariableElimination
 
     model = graph.to_pgmpy().to_markov_model()  # pgmpy's VE queries need a MarkovNetwork
     infer = VariableElimination(model)
+    facs = infer.query(list(graph.variable_names), joint=False, show_progress=False)
     out = []
     for name in graph.variable_names:
-        fac = infer.query([name], show_progress=False, joint=True)
-        vals = np.asarray(fac.values, dtype=np.float64).reshape(-1)
+        vals = np.asarray(facs[name].values, dtype=np.float64).reshape(-1)
         out.append(vals / vals.sum())
     return out
 
