@@ -98,8 +98,13 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
     if len(origin) > 2 and abs(origin[2]) > 1e-9:
         raise SceneError(f"{path}: origin: a rotated map (yaw {origin[2]}) is not supported")
     image_path = path.parent / str(meta["image"])
-    with Image.open(image_path) as img:
-        image = np.array(img.convert("L"), dtype=np.uint8)
+    if not image_path.is_file():
+        raise FileNotFoundError(f"{path}: image: no file {image_path}")
+    try:
+        with Image.open(image_path) as img:
+            image = np.array(img.convert("L"), dtype=np.uint8)
+    except OSError as exc:
+        raise SceneError(f"{path}: image: cannot read {image_path}: {exc}") from None
     occupancy = image.astype(np.float64) / 255.0 if negate else (255.0 - image) / 255.0
     return OccupancyGrid(
         image=image,

@@ -110,10 +110,10 @@ def render_scene(
                 ha="center",
                 va="center",
                 fontsize=11,
-                color="#7a6a55",
+                color="#6a5a45",
                 style="italic",
-                alpha=0.9,
-                zorder=2,
+                zorder=6,
+                bbox={"facecolor": "white", "alpha": 0.55, "edgecolor": "none", "pad": 1.5},
             )
 
     for obstacle in scene.obstacles:

@@ -49,12 +49,14 @@ class FreeSpace:
     free : (nx, ny) bool, True where the base disk touches no blocking box.
     reachable : (nx, ny) bool, free cells connected to the start cell (all False if the start is
         not free).
+    clearance : (nx, ny) distance from each cell centre to the nearest blocked cell [m].
     """
 
     origin: NDArray[np.float64]
     resolution: float
     free: NDArray[np.bool_]
     reachable: NDArray[np.bool_]
+    clearance: NDArray[np.float64]
 
     def cell_centers(self, mask: NDArray[np.bool_]) -> NDArray[np.float64]:
         """(m, 2) xy centres of the cells where ``mask`` is True [m]."""
@@ -183,7 +185,9 @@ def free_space(scene: Scene, resolution: float = CHECK_GRID_M) -> FreeSpace:
     if np.all(start >= 0) and np.all(start < shape) and free[start[0], start[1]]:
         labels, _ = ndimage.label(free)
         reachable = labels == labels[start[0], start[1]]
-    return FreeSpace(origin=origin, resolution=resolution, free=free, reachable=reachable)
+    return FreeSpace(
+        origin=origin, resolution=resolution, free=free, reachable=reachable, clearance=clearance
+    )
 
 
 def check_bounds(scene: Scene) -> list[Problem]:

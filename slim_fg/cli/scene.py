@@ -1,0 +1,159 @@
+"""``slim-fg scene``: import, render and check scene files.
+
+Subcommands::
+
+    slim-fg scene import GRAPH.json --format virtualhome --out SCENE.yaml [--targets a,b] [--seed S]
+    slim-fg scene import MAP.yaml --format occupancy --out SCENE.yaml
+    slim-fg scene render SCENE.yaml --out scene.png [--map MAP.yaml] [--placement TARGET=K ...]
+    slim-fg scene check SCENE.yaml
+
+Exit status 0 on success, 2 on bad input (message on stderr, no output file written).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections import Counter
+from typing import Any
+
+from slim_fg.errors import SceneError
+
+
+def register(subparsers: Any) -> None:
+    """Add ``scene`` and its subcommands to the top-level parser."""
+    parser = subparsers.add_parser(
+        "scene", help="import, render and check scene files (maps/*.yaml)"
+    )
+    sub = parser.add_subparsers(dest="scene_command", metavar="SUBCOMMAND")
+    sub.required = True
+
+    p_import = sub.add_parser(
+        "import", help="convert a VirtualHome graph or a ROS map into a scene file"
+    )
+    p_import.add_argument("source", help="VirtualHome *_graph.json, or a ROS map_server .yaml")
+    p_import.add_argument("--format", choices=("virtualhome", "occupancy"), default="virtualhome")
+    p_import.add_argument("--out", required=True, help="scene .yaml to write")
+    p_import.add_argument(
+        "--targets",
+        default=None,
+        help="comma-separated target classes (default: coffee machine, laptop, cup)",
+    )
+    p_import.add_argument(
+        "--seed", type=int, default=0, help="seed for the start pose and extra placements"
+    )
+    p_import.add_argument("--name", default=None, help="scene name (default: from the file name)")
+    p_import.set_defaults(func=_cmd_import)
+
+    p_render = sub.add_parser("render", help="draw a top-down picture of a scene (PNG)")
+    p_render.add_argument("scene", help="scene .yaml")
+    p_render.add_argument("--out", required=True, help="PNG to write")
+    p_render.add_argument("--map", default=None, help="ROS map .yaml to draw underneath")
+    p_render.add_argument("--dpi", type=int, default=120)
+    p_render.add_argument("--no-labels", action="store_true", help="leave out ids and room names")
+    p_render.add_argument(
+        "--placement",
+        action="append",
+        default=[],
+        metavar="TARGET=K",
+        help="show target TARGET at placement K (repeatable)",
+    )
+    p_render.set_defaults(func=_cmd_render)
+
+    p_check = sub.add_parser("check", help="validate a scene file and print a summary")
+    p_check.add_argument("scene", help="scene .yaml")
+    p_check.set_defaults(func=_cmd_check)
+
+
+def _cmd_import(args: argparse.Namespace) -> int:
+    from slim_fg.scene.scene_file import save_scene
+
+    targets = None
+    if args.targets:
+        targets = [t.strip() for t in args.targets.split(",") if t.strip()]
+    if args.format == "virtualhome":
+        from slim_fg.scene.virtualhome import scene_from_virtualhome
+
+        scene = scene_from_virtualhome(args.source, targets=targets, seed=args.seed, name=args.name)
+    else:
+        from slim_fg.scene.occupancy import scene_from_occupancy_map
+
+        if targets:
+            raise SceneError(
+                "--targets needs objects; an occupancy map has none (add them to the YAML)"
+            )
+        scene = scene_from_occupancy_map(args.source, name=args.name)
+    header = (
+        f"Imported by `slim-fg scene import {args.source} --format {args.format} --seed {args.seed}`.\n"
+        "Schema: maps/README.md. Units: metres, radians; z up; position = bottom centre."
+    )
+    save_scene(scene, args.out, header=header)
+    print(f"wrote {args.out}: {_summary_line(scene)}")
+    return 0
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    from slim_fg.scene.render import render_scene
+    from slim_fg.scene.scene_file import load_scene
+
+    scene = load_scene(args.scene)
+    if args.placement:
+        chosen = {}
+        for item in args.placement:
+            target, sep, index = item.partition("=")
+            if not sep or not index.strip().isdigit():
+                raise SceneError(f"--placement: expected TARGET=K, got {item!r}")
+            chosen[target.strip()] = int(index)
+        try:
+            scene = scene.with_placements(chosen)
+        except (KeyError, ValueError) as exc:
+            raise SceneError(f"--placement: {exc}") from None
+    render_scene(
+        scene, args.out, dpi=args.dpi, show_labels=not args.no_labels, background_map=args.map
+    )
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _summary_line(scene: Any) -> str:
+    return (
+        f"{len(scene.rooms)} rooms, {len(scene.obstacles)} obstacles, "
+        f"{len(scene.landmarks())} landmarks, {len(scene.targets())} targets"
+    )
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from slim_fg.scene.scene_file import load_scene
+
+    scene = load_scene(args.scene)
+    lo, hi = scene.bounds_min, scene.bounds_max
+    lines = [
+        f"{args.scene}: OK  ({scene.name})",
+        f"bounds: [{lo[0]:.2f}, {lo[1]:.2f}, {lo[2]:.2f}] .. [{hi[0]:.2f}, {hi[1]:.2f}, {hi[2]:.2f}] m "
+        f"({hi[0] - lo[0]:.2f} x {hi[1] - lo[1]:.2f} m)",
+        f"start pose: x={scene.start_pose[0]:.3f} y={scene.start_pose[1]:.3f} yaw={scene.start_pose[2]:.3f}",
+        f"rooms ({len(scene.rooms)}): "
+        + ", ".join(f"{r.id} [{r.class_name}, {r.area_m2:.1f} m2]" for r in scene.rooms),
+    ]
+    kinds = Counter(o.kind for o in scene.obstacles)
+    lines.append(
+        f"obstacles ({len(scene.obstacles)}): "
+        + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
+    )
+    classes = Counter(o.class_name for o in scene.landmarks())
+    lines.append(
+        f"landmarks ({len(scene.landmarks())}): "
+        + ", ".join(f"{k} {v}" for k, v in sorted(classes.items()))
+    )
+    lines.append(f"targets ({len(scene.targets())}):")
+    for target in scene.targets():
+        lines.append(f"  {target.id} [{target.class_name}]: {len(target.placements)} placements")
+        for k, p in enumerate(target.placements):
+            room = scene.room_at(p.center[None, :])[0]
+            room_id = scene.rooms[room].id if room >= 0 else "-"
+            bottom = p.center[2] - target.box.size[2] / 2
+            lines.append(
+                f"    {k}: position ({p.center[0]:.3f}, {p.center[1]:.3f}, {bottom:.3f}) "
+                f"on {p.support or '-'} in {room_id}"
+            )
+    print("\n".join(lines))
+    return 0

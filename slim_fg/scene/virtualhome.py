@@ -1,0 +1,811 @@
+"""Import VirtualHome environment graphs (``*_graph.json``) as scenes.
+
+A VirtualHome graph has ``nodes`` (id, category, class_name, bounding_box {center, size} in
+metres, Unity frame) and ``edges`` (from_id, to_id, relation_type: INSIDE, ON, CLOSE, FACING,
+BETWEEN). This importer keeps what the search needs:
+
+Frame
+    Unity is left-handed with y up (x right, z forward). Ours is right-handed with z up. We map
+    ``(x, y, z)_unity -> (x, z, y)``: swapping two axes turns the left-handed frame into a
+    right-handed one without mirroring the layout, and the top-down picture is Unity's top view
+    (x right, Unity z up the page). VirtualHome boxes are axis-aligned, so every box has yaw 0 and
+    size ``(sx, sz, sy)``.
+Rooms
+    Each ``Rooms`` node becomes a room; its region is the union of the 2.5 m floor tiles
+    (``floor`` nodes INSIDE it) traced into one rectilinear polygon. Room bounding boxes are not
+    used: they include wall junk and overlap their neighbours.
+Walls and doors
+    VirtualHome's wall nodes are unusable as boxes (a corner piece's box fills its whole 2.5 m
+    tile). Walls are rebuilt on the floor-tile lattice instead: a wall 0.1 m thick on every tile
+    edge between two rooms or between a room and the outside, with an opening wherever a
+    ``doorjamb`` stands on an edge between two rooms (as wide as the jamb). Doors between rooms
+    are left open; doors to the outside stay shut, so the robot stays inside.
+    Walls are therefore accurate to the ~3 cm by which tiles stray from the lattice.
+Objects
+    Class names map through :data:`VIRTUALHOME_CLASS_MAP` (then the vocabulary's phrases).
+    Fixed furniture and appliances (vocabulary classes with ``movable: false``) become landmarks;
+    movable props (books, plates, ...) are skipped, except the target classes. A node that maps
+    to nothing becomes an anonymous ``furniture`` obstacle if it stands on the floor (bottom below
+    0.1 m), is at least 0.3 m tall and covers at least 0.04 m^2, and is not inside or on another
+    object; everything else (decor, wall lamps, drawers, clothes) is dropped. A landmark that cuts
+    into a rebuilt wall is trimmed back to the wall's face.
+Targets
+    Each target class (default cup, laptop, coffee machine) becomes one target object whose
+    placements are the positions of all its instances in the graph, with ``support`` the object
+    the instance is ON (or INSIDE, for open containers such as a sink); an instance standing
+    under a desk or table (VirtualHome's ``computer`` is a tower under the desk) is put on top of
+    it. The target has the vocabulary's size, its bottom where the instance's bottom was.
+    Instances inside closed containers (fridge, cabinets, ...) or that no reachable pose can see
+    are dropped. If fewer than ``min_placements`` remain, the tops of other landmarks are added:
+    first those of a class the instances stand on in a room of the same class, then the target's
+    :data:`TYPICAL_SUPPORTS` in such a room, then those classes elsewhere (seeded random order
+    among equals).
+    At most ``max_placements`` are kept. Other instances of a target class are not kept as
+    separate objects: the simulated detector reports classes, so they would end a search at the
+    wrong object.
+Start pose
+    A random free cell (seeded) inside a room, in the largest connected free region, with at
+    least 0.6 m clearance, facing +x.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from collections import defaultdict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.errors import SceneError, VocabularyError
+from slim_fg.scene.model import (
+    Box,
+    Obstacle,
+    Placement,
+    RobotConfig,
+    Room,
+    Scene,
+    SceneObject,
+    SensorConfig,
+)
+from slim_fg.vocabulary import Vocabulary, load_vocabulary
+
+LOGGER = logging.getLogger(__name__)
+
+#: VirtualHome class name -> canonical vocabulary class, or None to drop the node.
+#: Names not listed go through the vocabulary's phrases (``vocab.canonical``).
+VIRTUALHOME_CLASS_MAP: Mapping[str, str | None] = {
+    # targets
+    "mug": "cup",
+    "computer": "laptop",
+    "coffeemaker": "coffee machine",
+    # furniture and appliances whose VirtualHome names the vocabulary does not know
+    "kitchentable": "dining table",
+    "coffeetable": "coffee table",
+    "kitchencounter": "counter",
+    "bathroomcounter": "counter",
+    "kitchencabinets": "cabinet",
+    "bathroomcabinet": "cabinet",
+    "closet": "cabinet",
+    "tvstand": "tv stand",
+    "bookshelf": "shelf",
+    "wallshelf": "shelf",
+    "stall": "shower",
+    "stove": "oven",
+    "washingmachine": "washing machine",
+    "nightstand": "nightstand",
+    # props the vocabulary knows under other names (kept out of the landmarks: movable)
+    "waterglass": "wine glass",
+    "wineglass": "wine glass",
+    "dishbowl": "bowl",
+    "cutleryfork": "fork",
+    "cutleryknife": "knife",
+    "remotecontrol": "remote",
+    "cellphone": "cell phone",
+    "tablelamp": "lamp",
+    "orchid": "potted plant",
+    # would map to the wrong class through the phrases: drop
+    "coffeepot": None,  # "coffee pot" is a coffee-machine phrase; here it is the jug
+    "cpuscreen": None,  # "monitor" is a tv phrase; the screen belongs to the computer
+    "faucet": None,
+    "closetdrawer": None,
+    "hanger": None,
+    "mousemat": None,
+    "stovefan": None,
+    "oventray": None,
+    "walllamp": None,
+    "ceilinglamp": None,
+    "wallpictureframe": None,
+    "lightswitch": None,
+    "powersocket": None,
+    "wallphone": None,
+    "rug": None,
+    "curtains": None,
+    "window": None,
+    "door": None,
+    "doorjamb": None,
+    "character": None,
+    "wall": None,
+    "floor": None,
+    "ceiling": None,
+}
+
+#: Graph categories that never become objects.
+SKIPPED_CATEGORIES = (
+    "Rooms",
+    "Walls",
+    "Ceiling",
+    "Floor",
+    "Floors",
+    "Doors",
+    "Windows",
+    "Characters",
+    "Lamps",
+)
+#: Classes whose INSIDE hides an object from the camera.
+CLOSED_CONTAINERS = (
+    "fridge",
+    "cabinet",
+    "microwave",
+    "dishwasher",
+    "oven",
+    "washing machine",
+    "nightstand",
+)
+DEFAULT_TARGETS = ("coffee machine", "laptop", "cup")
+#: Landmark classes with a usable top surface.
+SURFACE_CLASSES = (
+    "counter",
+    "dining table",
+    "table",
+    "desk",
+    "coffee table",
+    "nightstand",
+    "tv stand",
+    "cabinet",
+    "shelf",
+)
+#: Where a target class typically stands, for placements the graph does not provide.
+TYPICAL_SUPPORTS: Mapping[str, tuple[str, ...]] = {
+    "laptop": ("desk", "coffee table", "dining table", "table", "bed"),
+    "cup": ("dining table", "counter", "coffee table", "desk", "table", "nightstand"),
+    "coffee machine": ("counter", "dining table", "table", "cabinet"),
+}
+TILE_M = 2.5
+WALL_THICKNESS_M = 0.1
+WALL_HEIGHT_M = 2.5
+START_CLEARANCE_M = 0.6
+FLOOR_STANDING_M = 0.1
+MIN_OBSTACLE_HEIGHT_M = 0.3
+MIN_OBSTACLE_AREA_M2 = 0.04
+
+
+@dataclass(frozen=True)
+class _Node:
+    id: int
+    category: str
+    class_name: str
+    box: Box | None
+    states: tuple[str, ...]
+
+
+def unity_to_world(v: Sequence[float]) -> NDArray[np.float64]:
+    """Map a Unity vector ``(x, y_up, z)`` to our frame ``(x, z, y_up)`` (see module doc)."""
+    return np.array([float(v[0]), float(v[2]), float(v[1])])
+
+
+def _node_box(node: Mapping[str, Any]) -> Box | None:
+    bb = node.get("bounding_box")
+    if not bb:
+        return None
+    center = unity_to_world(bb["center"])
+    size = np.abs(unity_to_world(bb["size"]))
+    size = np.maximum(size, 0.01)  # floor tiles and posters are flat
+    return Box(center=center, size=size)
+
+
+def read_graph(path: str | Path) -> dict[str, Any]:
+    """Read a VirtualHome graph JSON (SceneError if it is not one)."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            graph = json.load(handle)
+    except json.JSONDecodeError as exc:
+        raise SceneError(f"{path}: not valid JSON: {exc}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text file") from None
+    if not isinstance(graph, dict) or "nodes" not in graph or "edges" not in graph:
+        raise SceneError(f"{path}: not a VirtualHome graph (needs 'nodes' and 'edges')")
+    return graph
+
+
+def map_class(name: str, vocab: Vocabulary) -> str | None:
+    """Canonical vocabulary class of a VirtualHome class name, or None."""
+    if name in VIRTUALHOME_CLASS_MAP:
+        return VIRTUALHOME_CLASS_MAP[name]
+    try:
+        return vocab.canonical(name)
+    except VocabularyError:
+        return None
+
+
+# --- floor tiles, room outlines and walls -----------------------------------------------------
+
+
+def _trace_outline(cells: set[tuple[int, int]]) -> list[tuple[int, int]]:
+    """Counter-clockwise outline (lattice vertices) of a 4-connected set of unit cells.
+
+    Follows the region's boundary edges; collinear vertices are removed. For a region with holes
+    only the outer loop is returned.
+    """
+    edges: dict[tuple[int, int], list[tuple[int, int]]] = defaultdict(list)
+    for i, j in cells:
+        # counter-clockwise around each cell; keep the edges not shared with a neighbour
+        if (i, j - 1) not in cells:
+            edges[(i, j)].append((i + 1, j))
+        if (i + 1, j) not in cells:
+            edges[(i + 1, j)].append((i + 1, j + 1))
+        if (i, j + 1) not in cells:
+            edges[(i + 1, j + 1)].append((i, j + 1))
+        if (i - 1, j) not in cells:
+            edges[(i, j + 1)].append((i, j))
+    start = min(edges)
+    loop = [start]
+    current = start
+    while True:
+        nxt = edges[current].pop(0)
+        if nxt == start:
+            break
+        loop.append(nxt)
+        current = nxt
+        if len(loop) > 4 * len(cells) + 4:
+            break
+    simplified = []
+    n = len(loop)
+    for k in range(n):
+        a, b, c = loop[k - 1], loop[k], loop[(k + 1) % n]
+        if (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]) != 0:
+            simplified.append(b)
+    return simplified
+
+
+@dataclass(frozen=True)
+class _Layout:
+    origin: NDArray[np.float64]  # lattice corner of cell (0, 0) [m]
+    cells_by_room: dict[int, set[tuple[int, int]]]  # room node id -> lattice cells
+
+    def corner(self, i: float, j: float) -> NDArray[np.float64]:
+        return np.asarray(self.origin + TILE_M * np.array([i, j]))
+
+
+def _floor_layout(
+    nodes: dict[int, _Node], edges: list[dict[str, Any]], rooms: list[_Node]
+) -> _Layout:
+    room_ids = {r.id for r in rooms}
+    floor_room: dict[int, int] = {}
+    for e in edges:
+        if e["relation_type"] == "INSIDE" and e["to_id"] in room_ids:
+            node = nodes.get(e["from_id"])
+            if node is not None and node.class_name == "floor":
+                floor_room.setdefault(node.id, e["to_id"])
+    for node in nodes.values():  # floors with no INSIDE edge: the room whose box holds them
+        if node.class_name == "floor" and node.id not in floor_room and node.box is not None:
+            for room in rooms:
+                if (
+                    room.box is not None
+                    and room.box.contains(node.box.center[None, :], margin=0.05)[0]
+                ):
+                    floor_room[node.id] = room.id
+                    break
+    if not floor_room:
+        raise SceneError("no floor tiles found (floor nodes INSIDE rooms)")
+    centers = np.array([nodes[f].box.center[:2] for f in floor_room])  # type: ignore[union-attr]
+    offset = np.median(np.mod(centers - TILE_M / 2, TILE_M), axis=0)
+    origin = offset + TILE_M * np.floor((centers.min(axis=0) - offset) / TILE_M) - TILE_M
+    cells_by_room: dict[int, set[tuple[int, int]]] = defaultdict(set)
+    claimed: set[tuple[int, int]] = set()
+    for floor_id, room_id in floor_room.items():
+        c = nodes[floor_id].box.center[:2]  # type: ignore[union-attr]
+        size = nodes[floor_id].box.size[:2]  # type: ignore[union-attr]
+        lo = np.floor((c - size / 2 - origin) / TILE_M + 0.5).astype(int)
+        hi = np.floor((c + size / 2 - origin) / TILE_M + 0.5).astype(int)
+        for i in range(lo[0], max(hi[0], lo[0] + 1)):
+            for j in range(lo[1], max(hi[1], lo[1] + 1)):
+                if (i, j) not in claimed:
+                    claimed.add((i, j))
+                    cells_by_room[room_id].add((i, j))
+    return _Layout(origin=np.asarray(origin), cells_by_room=dict(cells_by_room))
+
+
+def _walls(layout: _Layout, jambs: list[Box]) -> list[Obstacle]:
+    owner: dict[tuple[int, int], int] = {}
+    for room_id, cells in layout.cells_by_room.items():
+        for cell in cells:
+            owner[cell] = room_id
+    half_t = WALL_THICKNESS_M / 2
+    # tile edges on each lattice line, grouped by (axis, line, between two rooms)
+    runs: dict[tuple[int, int, bool], set[int]] = defaultdict(set)
+    for (i, j), room in owner.items():
+        for di, dj, axis in ((1, 0, 0), (-1, 0, 0), (0, 1, 1), (0, -1, 1)):
+            neighbour = owner.get((i + di, j + dj))
+            if neighbour == room:
+                continue
+            # axis 0: the edge lies on the vertical line x = i (+1), spanning cell row j
+            if axis == 0:
+                runs[(0, i + (1 if di > 0 else 0), neighbour is not None)].add(j)
+            else:
+                runs[(1, j + (1 if dj > 0 else 0), neighbour is not None)].add(i)
+    # merge contiguous edges on a line into one segment (a, b, axis, between two rooms)
+    segments: list[tuple[NDArray[np.float64], NDArray[np.float64], int, bool]] = []
+    for (axis, line_index, inner), edge_cells in sorted(runs.items()):
+        ordered = sorted(edge_cells)
+        run_start = prev = ordered[0]
+        for value in [*ordered[1:], None]:
+            if value is not None and value == prev + 1:
+                prev = value
+                continue
+            if axis == 0:
+                segments.append(
+                    (
+                        layout.corner(line_index, run_start),
+                        layout.corner(line_index, prev + 1),
+                        0,
+                        inner,
+                    )
+                )
+            else:
+                segments.append(
+                    (
+                        layout.corner(run_start, line_index),
+                        layout.corner(prev + 1, line_index),
+                        1,
+                        inner,
+                    )
+                )
+            if value is not None:
+                run_start = prev = value
+    obstacles: list[Obstacle] = []
+    for k, (a, b, axis, inner) in enumerate(segments):
+        along = 1 - axis  # 0: the wall runs along x (horizontal edge), 1: along y
+        lo_s, hi_s = float(a[along]) - half_t, float(b[along]) + half_t
+        line = float(a[axis])
+        # door openings: jambs centred on this line within the segment
+        openings = []
+        for jamb in jambs if inner else ():  # outer doors stay shut: the robot stays inside
+            c = jamb.center[:2]
+            width = float(jamb.size[along])
+            if (
+                abs(c[axis] - line) < 0.3
+                and lo_s < c[along] < hi_s
+                and width > float(jamb.size[axis])
+            ):
+                openings.append((float(c[along]) - width / 2, float(c[along]) + width / 2))
+        pieces = []
+        cursor = lo_s
+        for o_lo, o_hi in sorted(openings):
+            if o_lo > cursor:
+                pieces.append((cursor, o_lo))
+            cursor = max(cursor, o_hi)
+        if hi_s > cursor:
+            pieces.append((cursor, hi_s))
+        for p, (s0, s1) in enumerate(pieces):
+            if s1 - s0 < 0.02:
+                continue
+            center = np.zeros(3)
+            size = np.zeros(3)
+            center[along], size[along] = (s0 + s1) / 2, s1 - s0
+            center[axis], size[axis] = line, WALL_THICKNESS_M
+            center[2], size[2] = WALL_HEIGHT_M / 2, WALL_HEIGHT_M
+            obstacles.append(
+                Obstacle(id=f"wall_{k}_{p}", box=Box(center=center, size=size), kind="wall")
+            )
+    return obstacles
+
+
+def _trim_against_walls(box: Box, walls: Sequence[Obstacle], tolerance: float) -> Box | None:
+    """Push an axis-aligned box's faces out of the walls it cuts into; None if nothing is left."""
+    lo = box.center - box.size / 2
+    hi = box.center + box.size / 2
+    for wall in walls:
+        wlo = wall.box.center - wall.box.size / 2
+        whi = wall.box.center + wall.box.size / 2
+        overlap = np.minimum(hi, whi) - np.maximum(lo, wlo)
+        if np.all(overlap > 0) and overlap.min() > tolerance:
+            axis = int(np.argmin(overlap[:2]))
+            if box.center[axis] < wall.box.center[axis]:
+                hi[axis] = wlo[axis]
+            else:
+                lo[axis] = whi[axis]
+    lo[2] = max(lo[2], 0.0)  # nothing below the floor
+    if np.any(hi - lo <= 0.02):
+        return None
+    return Box(center=(lo + hi) / 2, size=hi - lo)
+
+
+# --- the import ------------------------------------------------------------------------------
+
+
+def scene_from_virtualhome(
+    graph: Mapping[str, Any] | str | Path,
+    *,
+    targets: Sequence[str] | None = None,
+    seed: int = 0,
+    name: str | None = None,
+    vocabulary: Vocabulary | None = None,
+    min_placements: int = 2,
+    max_placements: int = 4,
+    sensor: SensorConfig | None = None,
+    robot: RobotConfig | None = None,
+    validate: bool = True,
+) -> Scene:
+    """Build a :class:`Scene` from a VirtualHome environment graph (rules in the module doc).
+
+    Parameters
+    ----------
+    graph : the parsed graph, or the path of its JSON file.
+    targets : target classes (any vocabulary phrase); None for cup, laptop and coffee machine, in
+        which case classes absent from the graph are skipped with a warning. Classes named
+        explicitly must be present.
+    seed : seeds the start pose and the order of added placements.
+    name : scene name (default: the file stem, or ``"virtualhome"``).
+    vocabulary : class vocabulary (default: the bundled one).
+    min_placements, max_placements : bounds on the number of placements per target.
+    sensor, robot : settings.
+    validate : run :func:`slim_fg.scene.scene_file.validate_scene` on the result.
+
+    Raises
+    ------
+    SceneError
+        If the graph is malformed, has no rooms or floor tiles, an explicitly requested target
+        class is absent, or (``validate``) the resulting scene fails validation.
+    """
+    from slim_fg.scene.validation import (
+        OVERLAP_TOLERANCE_M,
+        SUPPORT_TOLERANCE_M,
+        free_space,
+    )
+
+    vocab = vocabulary or load_vocabulary()
+    rng = np.random.default_rng(seed)
+    source = "virtualhome graph"
+    if isinstance(graph, str | Path):
+        source = str(graph)
+        name = name or Path(graph).stem.removesuffix("_graph")
+        graph = read_graph(graph)
+    name = name or "virtualhome"
+    sensor = sensor or SensorConfig()
+    robot = robot or RobotConfig()
+    try:
+        nodes = {
+            int(n["id"]): _Node(
+                id=int(n["id"]),
+                category=str(n.get("category", "")),
+                class_name=str(n["class_name"]).lower(),
+                box=_node_box(n),
+                states=tuple(n.get("states", ())),
+            )
+            for n in graph["nodes"]
+        }
+        edges = [dict(e) for e in graph["edges"]]
+        for e in edges:
+            e["from_id"], e["to_id"] = int(e["from_id"]), int(e["to_id"])
+            e["relation_type"] = str(e["relation_type"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise SceneError(f"{source}: malformed node or edge: {exc!r}") from None
+    rooms_nodes = [n for n in nodes.values() if n.category == "Rooms"]
+    if not rooms_nodes:
+        raise SceneError(f"{source}: no room nodes (category 'Rooms')")
+    try:
+        layout = _floor_layout(nodes, edges, rooms_nodes)
+    except SceneError as exc:
+        raise SceneError(f"{source}: {exc}") from None
+
+    # rooms: traced outlines of their tiles
+    rooms: list[Room] = []
+    used_ids: set[str] = set()
+    room_of_node: dict[int, str] = {}
+    for node in sorted(rooms_nodes, key=lambda n: n.id):
+        cells = layout.cells_by_room.get(node.id)
+        if not cells:
+            LOGGER.warning(
+                "%s: room %s (%d) has no floor tiles; skipped", source, node.class_name, node.id
+            )
+            continue
+        try:
+            cls = vocab.canonical(node.class_name)
+        except VocabularyError as exc:
+            raise SceneError(f"{source}: room node {node.id}: {exc}") from None
+        rid = _unique(cls.replace(" ", "_"), used_ids)
+        outline = np.array([layout.corner(i, j) for i, j in _trace_outline(cells)])
+        rooms.append(Room(id=rid, class_name=cls, polygon=outline, z_min=0.0, z_max=WALL_HEIGHT_M))
+        room_of_node[node.id] = rid
+    jambs = [n.box for n in nodes.values() if n.class_name == "doorjamb" and n.box is not None]
+    walls = _walls(layout, jambs)
+    all_cells = np.array([c for cells in layout.cells_by_room.values() for c in cells])
+    lo_xy = layout.corner(*all_cells.min(axis=0)) - 0.2
+    hi_xy = layout.corner(*(all_cells.max(axis=0) + 1)) + 0.2
+
+    # parents: ON / INSIDE a non-room node
+    parent: dict[int, tuple[str, int]] = {}
+    for e in edges:
+        if (
+            e["relation_type"] in ("ON", "INSIDE")
+            and e["to_id"] in nodes
+            and e["to_id"] not in room_of_node
+        ):
+            if nodes[e["to_id"]].category in SKIPPED_CATEGORIES:
+                continue
+            prev = parent.get(e["from_id"])
+            if prev is None or (prev[0] == "INSIDE" and e["relation_type"] == "ON"):
+                parent[e["from_id"]] = (e["relation_type"], e["to_id"])
+
+    requested = None if targets is None else [vocab.canonical(t) for t in targets]
+    target_classes = list(requested) if requested is not None else list(DEFAULT_TARGETS)
+    landmarks: dict[int, SceneObject] = {}
+    obstacles: list[Obstacle] = list(walls)
+    instances: dict[str, list[_Node]] = defaultdict(list)
+    for node in sorted(nodes.values(), key=lambda n: n.id):
+        if node.category in SKIPPED_CATEGORIES or node.box is None:
+            continue
+        if np.any(node.box.center[:2] < lo_xy) or np.any(node.box.center[:2] > hi_xy):
+            continue  # outside the apartment (props parked off-stage)
+        mapped = map_class(node.class_name, vocab)
+        if mapped is not None and mapped in target_classes:
+            instances[mapped].append(node)
+            continue
+        info = vocab.get(mapped) if mapped is not None else None
+        if info is not None and info.category == "object" and not info.movable:
+            cls = info.name
+            box = _trim_against_walls(node.box, walls, OVERLAP_TOLERANCE_M / 2)
+            if box is None:
+                continue
+            landmarks[node.id] = SceneObject(
+                id=f"{cls.replace(' ', '_')}_{node.id}", class_name=cls, box=box
+            )
+            continue
+        explicitly_dropped = VIRTUALHOME_CLASS_MAP.get(node.class_name, "") is None
+        if mapped is None and not explicitly_dropped and node.id not in parent:
+            box = node.box
+            if (
+                box.z_min < FLOOR_STANDING_M
+                and box.size[2] >= MIN_OBSTACLE_HEIGHT_M
+                and box.size[0] * box.size[1] >= MIN_OBSTACLE_AREA_M2
+            ):
+                trimmed = _trim_against_walls(box, walls, OVERLAP_TOLERANCE_M / 2)
+                if trimmed is not None:
+                    obstacles.append(
+                        Obstacle(id=f"{node.class_name}_{node.id}", box=trimmed, kind="furniture")
+                    )
+
+    # supports of landmarks (a microwave ON a counter)
+    for nid, obj in list(landmarks.items()):
+        rel = parent.get(nid)
+        if rel and rel[0] == "ON" and rel[1] in landmarks:
+            support = landmarks[rel[1]]
+            if abs(obj.box.z_min - support.box.z_max) <= SUPPORT_TOLERANCE_M:
+                landmarks[nid] = replace(obj, support=support.id)
+
+    objects = list(landmarks.values())
+    scene = Scene(
+        name=name,
+        source=f"virtualhome:{Path(source).name}",
+        bounds_min=np.array([lo_xy[0], lo_xy[1], 0.0]),
+        bounds_max=np.array([hi_xy[0], hi_xy[1], WALL_HEIGHT_M]),
+        obstacles=tuple(obstacles),
+        rooms=tuple(rooms),
+        objects=tuple(objects),
+        start_pose=(0.0, 0.0, 0.0),
+        sensor=sensor,
+        robot=robot,
+        description=f"Imported from VirtualHome graph {Path(source).name} by slim-fg (seed {seed}).",
+    )
+    scene = replace(scene, start_pose=_pick_start(scene, rng))
+    space = free_space(scene)
+
+    # targets
+    target_objects: list[SceneObject] = []
+    for cls in target_classes:
+        size = np.asarray(vocab.get(cls).size_m)
+        candidates: list[Placement] = []
+        support_classes: list[str] = []
+        for node in instances.get(cls, []):
+            rel = parent.get(node.id)
+            support_id = None
+            if rel is not None:
+                holder = nodes[rel[1]]
+                holder_cls = map_class(holder.class_name, vocab)
+                if rel[0] == "INSIDE" and holder_cls in CLOSED_CONTAINERS:
+                    continue  # hidden in a closed container
+                if rel[1] in landmarks:
+                    support_id = landmarks[rel[1]].id
+                    support_classes.append(landmarks[rel[1]].class_name)
+            if support_id is None and node.box is not None:
+                # standing under a desk or table (a tower PC under the desk): put it on top
+                above = _surface_above(
+                    node.box, landmarks.values(), TYPICAL_SUPPORTS.get(cls, SURFACE_CLASSES)
+                )
+                if above is not None:
+                    top = above.box.z_max + size[2] / 2
+                    candidates.append(
+                        Placement(center=np.array([*node.box.center[:2], top]), support=above.id)
+                    )
+                    support_classes.append(above.class_name)
+                    continue
+            if node.box is None:
+                continue
+            # the target keeps the vocabulary's size; it stands where the instance's bottom was
+            base = node.box.center[2] - node.box.size[2] / 2
+            center = np.array([*node.box.center[:2], base + size[2] / 2])
+            candidates.append(Placement(center=center, yaw=0.0, support=support_id))
+        # instances may rest on a support trimmed away from a wall, or float a little: snap onto it
+        candidates = [_snap_to_support(p, size, landmarks) for p in candidates]
+        extras = _extra_placements(
+            scene, cls, size, candidates, support_classes, max_placements, rng
+        )
+        visible = _visible(scene, cls, size, candidates, space, vocab)
+        visible_extras = _visible(scene, cls, size, extras, space, vocab)
+        kept = tuple(
+            (visible + visible_extras[: max(0, min_placements - len(visible))])[:max_placements]
+        )
+        if not kept:
+            if requested is not None:
+                raise SceneError(
+                    f"{source}: target class {cls!r}: no instance or typical support of it can be "
+                    "seen from a reachable pose"
+                )
+            LOGGER.warning("%s: no visible placement for %s; target skipped", source, cls)
+            continue
+        target_objects.append(
+            SceneObject(
+                id=cls.replace(" ", "_"),
+                class_name=cls,
+                box=Box(kept[0].center, size),
+                is_target=True,
+                placements=kept,
+            )
+        )
+    scene = replace(scene, objects=tuple(objects) + tuple(target_objects))
+    if validate:
+        from slim_fg.scene.scene_file import validate_scene
+
+        validate_scene(scene, vocab, source=source)
+    return scene
+
+
+def _surface_above(box: Box, landmarks: Any, classes: Sequence[str]) -> SceneObject | None:
+    """The landmark of one of ``classes`` whose footprint holds ``box``'s centre and whose top is
+    above ``box``'s top (the desk a computer stands under), or None."""
+    for obj in landmarks:
+        if obj.class_name in classes and obj.box.z_max > box.z_max:
+            point = np.array([[box.center[0], box.center[1], obj.box.center[2]]])
+            if obj.box.contains(point)[0]:
+                return obj  # type: ignore[no-any-return]
+    return None
+
+
+def _visible(
+    scene: Scene,
+    cls: str,
+    size: NDArray[np.float64],
+    placements: Sequence[Placement],
+    space: Any,
+    vocab: Vocabulary,
+) -> list[Placement]:
+    """The placements that some reachable robot position can see."""
+    from slim_fg.scene.validation import target_view_positions
+
+    if not placements:
+        return []
+    probe = SceneObject(
+        id="probe",
+        class_name=cls,
+        box=Box(placements[0].center, size),
+        is_target=True,
+        placements=tuple(placements),
+    )
+    seen = target_view_positions(scene, probe, space, vocab)
+    return [p for p, s in zip(placements, seen, strict=True) if len(s) > 0]
+
+
+def _extra_placements(
+    scene: Scene,
+    cls: str,
+    size: NDArray[np.float64],
+    existing: Sequence[Placement],
+    support_classes: Sequence[str],
+    count: int,
+    rng: np.random.Generator,
+) -> list[Placement]:
+    """Up to ``count`` more placements on top of other landmarks (see module doc).
+
+    Preference order: landmarks of a class the instances stand on, in a room of the same class as
+    an instance; :data:`TYPICAL_SUPPORTS` of the target class in such a room; the support classes
+    elsewhere; the typical supports elsewhere. Ties are broken in a seeded random order.
+    """
+    if count <= 0:
+        return []
+    used = {p.support for p in existing}
+    room_classes = set()
+    for p in existing:
+        index = int(scene.room_at(p.center[None, :2])[0])
+        if index >= 0:
+            room_classes.add(scene.rooms[index].class_name)
+    typical = TYPICAL_SUPPORTS.get(cls, SURFACE_CLASSES)
+    landmarks = [
+        o for o in scene.objects if not o.is_target and o.id not in used and o.support is None
+    ]
+    order = rng.permutation(len(landmarks))
+
+    def rank(obj: SceneObject) -> int:
+        index = int(scene.room_at(obj.box.center[None, :2])[0])
+        same_room = index >= 0 and scene.rooms[index].class_name in room_classes
+        if obj.class_name in support_classes and same_room:
+            return 0
+        if obj.class_name in typical and (same_room or not room_classes):
+            return 100 + typical.index(obj.class_name)
+        if obj.class_name in support_classes:
+            return 200
+        if obj.class_name in typical:
+            return 300 + typical.index(obj.class_name)
+        return 999
+
+    ranked = sorted(
+        ((rank(landmarks[k]), n, landmarks[k]) for n, k in enumerate(order)), key=lambda t: t[:2]
+    )
+    result: list[Placement] = []
+    for score, _, obj in ranked:
+        if score == 999 or len(result) >= count:
+            break
+        top = np.array([obj.box.center[0], obj.box.center[1], obj.box.z_max + size[2] / 2])
+        result.append(Placement(center=top, yaw=0.0, support=obj.id))
+    return result
+
+
+def _snap_to_support(
+    p: Placement, size: NDArray[np.float64], landmarks: Mapping[int, SceneObject]
+) -> Placement:
+    if p.support is None:
+        return p
+    support = next(o for o in landmarks.values() if o.id == p.support)
+    bottom = p.center[2] - size[2] / 2
+    if support.box.z_min <= bottom <= support.box.z_max + 0.05:
+        xy = p.center[:2]
+        half = support.box.size[:2] / 2
+        clamped = np.clip(xy, support.box.center[:2] - half, support.box.center[:2] + half)
+        if bottom > support.box.z_max - 0.05:  # on top: rest exactly on the top face
+            bottom = support.box.z_max
+        return replace(p, center=np.array([clamped[0], clamped[1], bottom + size[2] / 2]))
+    return replace(p, support=None)
+
+
+def _pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, float]:
+    from scipy import ndimage
+
+    from slim_fg.scene.validation import free_space
+
+    space = free_space(scene)
+    inside = (scene.room_at(space.cell_centers(np.ones_like(space.free))) >= 0).reshape(
+        space.free.shape
+    )
+    labels, n = ndimage.label(space.free & inside)
+    if n == 0:
+        raise SceneError(f"{scene.source}: no free space for the robot")
+    sizes = ndimage.sum(space.free & inside, labels, index=np.arange(1, n + 1))
+    largest = labels == (int(np.argmax(sizes)) + 1)
+    good = largest & (space.clearance >= START_CLEARANCE_M)
+    if not good.any():
+        good = largest & (space.clearance >= space.clearance[largest].max() - 1e-9)
+    cells = space.cell_centers(good)
+    x, y = cells[int(rng.integers(len(cells)))]
+    return (round(float(x), 3), round(float(y), 3), 0.0)
+
+
+def _unique(base: str, used: set[str]) -> str:
+    candidate, k = base, 2
+    while candidate in used:
+        candidate, k = f"{base}_{k}", k + 1
+    used.add(candidate)
+    return candidate
