@@ -35,8 +35,9 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from types import MappingProxyType
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -171,6 +172,14 @@ class LocationGMM:
         return int(self.means.shape[0])
 
 
+@cache
+def _threadpools() -> Any:
+    """One cached ``threadpoolctl.ThreadpoolController`` (building one scans the loaded libraries)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
 def systematic_resample(
     log_weights: NDArray[np.float64], n: int, *, rng: np.random.Generator
 ) -> NDArray[np.intp]:
@@ -302,9 +311,17 @@ def fit_location_gmm(
         mean, cov = _single_gaussian(points, cfg.reg_covar)
         return _finish(mean, cov, np.ones(1), "single", {}, True)
 
+    # Fits of 100 points gain nothing from threads; with OpenMP/BLAS pools on a busy machine
+    # (other processes, pytest-xdist) they lose a lot: 770 ms instead of 30 ms per fit measured
+    # at load 8 on 2 cores. So run scikit-learn single-threaded here.
+    with _threadpools().limit(limits=1):
+        return _fit_sklearn(points, k_max, cfg, sklearn_seed(rng))
+
+
+def _fit_sklearn(points: NDArray[np.float64], k_max: int, cfg: GMMConfig, seed: int) -> LocationGMM:
+    """The scikit-learn part of :func:`fit_location_gmm` (``k_max >= 2``)."""
     from sklearn.exceptions import ConvergenceWarning as SklearnConvergenceWarning
 
-    seed = sklearn_seed(rng)
     if cfg.criterion == "bayesian":
         from sklearn.mixture import BayesianGaussianMixture
 

@@ -152,6 +152,24 @@ def test_optimised_poses_are_collision_free_and_look_at_the_mean() -> None:
     dist = np.linalg.norm(result.candidates.poses_xyyaw[:, :2], axis=1)
     assert np.all((dist > SENSOR.min_range_m) & (dist < SENSOR.max_range_m))
     assert np.all(result.iterations <= CFG.max_iterations)
+    # the five free candidates were already optimal and skipped the solver
+    np.testing.assert_array_equal(result.iterations[2:7], 0)
+    assert np.all(result.iterations[[0, 1, 7]] >= 1)
+
+
+def test_settled_shortcut_equals_solving() -> None:
+    """A free candidate that skips the solver is where Levenberg-Marquardt would leave it."""
+    gmm = LocationGMM(means=[[0.0, 0.0, 0.9]], covariances=[0.01 * np.eye(3)], weights=[1.0])
+    cands = generate_view_candidates(gmm, ViewConfig(radius_m=1.2, n_candidates=4))
+    free = lambda xy: np.full(len(xy), 5.0)  # noqa: E731
+    skipped = optimize_view_poses(cands, free, SENSOR, CFG)
+    nudged = cands.with_poses(cands.poses_xyyaw + np.array([0.0, 0.0, 1e-3]))  # no shortcut
+    solved = optimize_view_poses(nudged, free, SENSOR, CFG)
+    np.testing.assert_array_equal(skipped.iterations, 0)
+    assert np.all(solved.iterations >= 1)
+    np.testing.assert_allclose(
+        solved.candidates.poses_xyyaw, skipped.candidates.poses_xyyaw, atol=1e-6
+    )
 
 
 def test_impossible_candidates_are_dropped() -> None:

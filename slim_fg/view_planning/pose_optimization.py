@@ -272,6 +272,37 @@ def clearance_residual(
     return r, J
 
 
+def _all_residuals_zero(
+    candidates: ViewCandidates,
+    clearance: ClearanceFn,
+    sensor: SensorGeometry,
+    config: PoseOptimizationConfig,
+) -> NDArray[np.bool_]:
+    """(n,) True where every residual of :func:`view_residual` and the clearance hinge is 0.
+
+    Vectorised over candidates (one clearance call), the same tests as the factors use.
+    """
+    poses = candidates.poses_xyyaw
+    if poses.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    delta = candidates.targets[:, :2] - poses[:, :2]
+    rho = np.linalg.norm(delta, axis=1)
+    dz = candidates.targets[:, 2] - candidates.camera_height_m
+    d = np.hypot(rho, dz)
+    bearing = np.arctan2(delta[:, 1], delta[:, 0]) - poses[:, 2]
+    bearing = (bearing + np.pi) % (2.0 * np.pi) - np.pi
+    elevation = np.arctan2(dz, rho)
+    c = np.asarray(clearance(poses[:, :2]), dtype=np.float64).reshape(-1)
+    return (
+        (rho >= _MIN_RHO_M)
+        & (np.abs(bearing) < 1e-9)
+        & (d >= sensor.min_range_m + config.range_margin_m)
+        & (d <= sensor.max_range_m - config.range_margin_m)
+        & (np.abs(elevation) <= 0.5 * sensor.vfov_rad - config.fov_margin_rad)
+        & (c >= config.clearance_margin_m)  # NaN compares False: optimise (and fail) those
+    )
+
+
 def optimize_view_poses(
     candidates: ViewCandidates,
     clearance: ClearanceFn,
@@ -319,7 +350,10 @@ def optimize_view_poses(
     params.setAbsoluteErrorTol(cfg.absolute_error_tol)
     key = 0
 
-    for i in range(n):
+    # Candidates that already satisfy every constraint and look at their mean have all residuals
+    # zero: the optimum. They skip the graph (0 iterations), which saves the Python callbacks.
+    settled = _all_residuals_zero(candidates, clearance, sensor, cfg)
+    for i in np.flatnonzero(~settled):
         target = candidates.targets[i]
 
         def view_error(
