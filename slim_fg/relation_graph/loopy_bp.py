@@ -429,7 +429,10 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
             "CompiledFactorGraph.from_pgmpy(model) for a pgmpy FactorGraph"
         )
     eng = _Engine(graph, config)
-    if eng.uniform_card and not config.log_domain and config.schedule == "parallel":
+    fast = eng.uniform_card and config.schedule == "parallel" and not (
+        config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
+    )
+    if fast:
         beliefs, it, change, history = _run_parallel_uniform(eng, config)
     else:
         beliefs, it, change, history = _run_generic(eng, config)
@@ -501,7 +504,7 @@ def _run_generic(
 def _run_parallel_uniform(
     eng: _Engine, config: BPConfig
 ) -> tuple[NDArray[np.float64], int, float, list[float]]:
-    """Flooding schedule when every variable has the same cardinality ``c`` (linear domain).
+    """Flooding schedule when every variable has the same cardinality ``c``.
 
     Same maths as :func:`_run_generic`, but on state-major ``(c, edges)`` arrays with
     preallocated buffers: every reduction runs over the short state axis 0 (numpy vectorises
@@ -518,6 +521,8 @@ def _run_parallel_uniform(
     new = np.empty((c, n_edges))
     q = np.ones((c, n_edges))  # var->factor messages, linear, max 1 per edge (uniform start)
     q_prev = np.ones((c, n_edges))
+    log_domain = config.log_domain
+    lq = np.zeros((c, n_edges))  # log var->factor messages (log-domain contraction only)
     ex = np.empty((c, n_edges))
     colmax = np.empty(n_edges)
     norm = np.empty(n_edges)
@@ -530,13 +535,18 @@ def _run_parallel_uniform(
         rows_of.append(rows)
         row += b.arity * b.n
         if b.const_log is not None:
-            consts.append((slice(rows[0][0], rows[0][1]), np.exp(b.const_log).T.copy()))
+            value = b.const_log if log_domain else np.exp(b.const_log)
+            consts.append((slice(rows[0][0], rows[0][1]), value.T.copy()))
             continue
-        qs = [q[:, r0:r1] for r0, r1 in rows]
+        qs = [(lq if log_domain else q)[:, r0:r1] for r0, r1 in rows]
         for k in range(b.arity):
             others = [qs[j] for j in range(b.arity) if j != k]
             cols = slice(rows[k][0], rows[k][1])
-            if b.shared:
+            if log_domain:  # only shared tables reach here (see run_loopy_bp)
+                p_other = int(np.prod([b.shape[j] for j in range(b.arity) if j != k]))
+                ops.append(("log", others, b.mats[k][:, :, None], np.empty((c, p_other, b.n)),
+                            np.empty((c, b.n)), cols))
+            elif b.shared:
                 mat = np.ascontiguousarray(b.mats[k].T)  # (c, P)
                 if len(others) == 2:
                     buf = np.empty((c, c, b.n))
@@ -565,15 +575,31 @@ def _run_parallel_uniform(
                 for v in others[1:]:
                     o = (o[:, None, :] * v[None, :, :]).reshape(-1, o.shape[1])
                 new[:, cols] = mat @ o
+            elif op[0] == "log":
+                _, others, ltab, z, zmax, cols = op
+                lo = others[0]
+                for v in others[1:]:
+                    lo = (lo[:, None, :] + v[None, :, :]).reshape(-1, lo.shape[1])
+                np.add(ltab, lo[None, :, :], out=z)  # (c, P, n) log-terms
+                np.max(z, axis=1, out=zmax)
+                z -= zmax[:, None, :]
+                np.exp(z, out=z)
+                new[:, cols] = np.log(z.sum(1)) + zmax
             else:
                 _, others, mats, cols = op
                 o = _outer([v.T for v in others], log=False)  # (n, P)
                 new[:, cols] = np.matmul(mats, o[:, :, None])[:, :, 0].T
-        np.sum(new, axis=0, out=norm)
-        np.maximum(norm, _TINY, out=norm)
-        np.divide(new, norm, out=new)
-        with np.errstate(divide="ignore"):
-            np.log(new, out=new)
+        if log_domain:
+            np.max(new, axis=0, out=norm)
+            new -= norm
+            np.log(np.exp(new).sum(0), out=norm)
+            new -= norm
+        else:
+            np.sum(new, axis=0, out=norm)
+            np.maximum(norm, _TINY, out=norm)
+            np.divide(new, norm, out=new)
+            with np.errstate(divide="ignore"):
+                np.log(new, out=new)
         np.maximum(new, LOG_FLOOR, out=new)
         if d == 0.0:
             msg[...] = new
@@ -587,8 +613,12 @@ def _run_parallel_uniform(
         ex -= msg
         np.max(ex, axis=0, out=colmax)
         np.copyto(q_prev, q)  # the precomputed op views point into q, so q stays one buffer
-        np.subtract(ex, colmax, out=q)
-        np.exp(q, out=q)
+        if log_domain:
+            np.subtract(ex, colmax, out=lq)
+            np.exp(lq, out=q)
+        else:
+            np.subtract(ex, colmax, out=q)
+            np.exp(q, out=q)
         e = np.exp(svec - svec.max(0))
         new_beliefs = (e / e.sum(0)).T.reshape(-1)
         change = float(np.abs(new_beliefs - beliefs).max()) if beliefs.size else 0.0
