@@ -340,3 +340,28 @@ def test_placements_are_read_from_the_scene_file(tmp_path):
         BenchmarkConfig(scenes=(path,), targets=("cup",), methods="uds", trials=3)
     )
     assert [s.placement for s in specs] == [0, 1, 0]
+
+
+def test_two_sweeps_cannot_share_a_folder(scene_file, tmp_path):
+    fcntl = pytest.importorskip("fcntl")
+    out = tmp_path / "locked"
+    out.mkdir()
+    with open(out / ".lock", "a") as handle:
+        fcntl.flock(handle.fileno(), fcntl.LOCK_EX)  # another sweep holds the folder
+        with pytest.raises(BenchmarkError, match="another slim-fg bench is running"):
+            run_benchmark(
+                small_config(scene_file),
+                out,
+                episode_fn=synthetic_episode,
+                n_placements=two_placements,
+                report=False,
+            )
+    assert not (out / "episodes.jsonl").exists()
+    result = run_benchmark(
+        small_config(scene_file),
+        out,
+        episode_fn=synthetic_episode,
+        n_placements=two_placements,
+        report=False,
+    )
+    assert result.complete

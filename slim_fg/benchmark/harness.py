@@ -19,6 +19,7 @@ malformed line is an error naming the file and line.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import importlib
@@ -29,7 +30,7 @@ import os
 import re
 import sys
 import time
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -70,6 +71,7 @@ REQUIRED_EPISODE_FIELDS: tuple[str, ...] = ("success", "views", "search_time_s",
 DROPPED_EPISODE_FIELDS: tuple[str, ...] = ("trajectory",)
 
 EPISODES_FILE = "episodes.jsonl"
+LOCK_FILE = ".lock"
 TRAJECTORY_DIR = "trajectories"
 EXECUTORS: tuple[str, ...] = ("process", "dask")
 
@@ -623,44 +625,77 @@ def run_benchmark(
     -------
     BenchmarkResult. Episodes that raised are listed in ``failed`` and not recorded.
     """
-    from tqdm import tqdm
-
-    from slim_fg.benchmark.executors import run_episodes
-
     started = time.perf_counter()
     out = Path(out_dir)
     specs = plan_episodes(config, n_placements)
     function = episode_fn if episode_fn is not None else default_episode_fn()
     out.mkdir(parents=True, exist_ok=True)
-    with atomic_write(out / "config.json") as handle:
-        json.dump({"slim_fg_version": __version__, **config.to_json()}, handle, indent=2)
-    store = EpisodeStore(out / EPISODES_FILE)
-    done = store.load(repair=True)
-    planned_keys = {spec.key for spec in specs}
-    todo = [spec for spec in specs if spec.key not in done]
-    n_skipped = len(specs) - len(todo)
-    if n_skipped:
-        logger.info("%s: %d of %d episodes already done", store.path, n_skipped, len(specs))
-    show = sys.stderr.isatty() if progress is None else progress
+    with sweep_lock(out):
+        with atomic_write(out / "config.json") as handle:
+            json.dump({"slim_fg_version": __version__, **config.to_json()}, handle, indent=2)
+        store = EpisodeStore(out / EPISODES_FILE)
+        done = store.load(repair=True)
+        todo = [spec for spec in specs if spec.key not in done]
+        n_skipped = len(specs) - len(todo)
+        if n_skipped:
+            logger.info("%s: %d of %d episodes already done", store.path, n_skipped, len(specs))
+        extra = len(set(done) - {spec.key for spec in specs})
+        if extra:
+            logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
+        show = sys.stderr.isatty() if progress is None else progress
+        failed = _run_and_record(todo, function, config, store, done, len(specs), show)
+        records = tuple(done[spec.key] for spec in specs if spec.key in done)
+        outputs: tuple[Path, ...] = ()
+        if report and records:
+            from slim_fg.benchmark.report import write_report
+
+            outputs = tuple(write_report(records, out, scene_paths=_scene_paths(specs)))
+    return BenchmarkResult(
+        out_dir=out,
+        n_planned=len(specs),
+        n_skipped=n_skipped,
+        n_run=len(todo) - len(failed),
+        failed=failed,
+        records=records,
+        wall_time_s=time.perf_counter() - started,
+        outputs=outputs,
+    )
+
+
+def _run_and_record(
+    todo: Sequence[EpisodeSpec],
+    episode_fn: EpisodeFn,
+    config: BenchmarkConfig,
+    store: EpisodeStore,
+    done: dict[str, dict],
+    n_total: int,
+    show_progress: bool,
+) -> dict[str, str]:
+    """Run ``todo``; append each good result to ``store`` and ``done`` as it arrives.
+
+    Returns ``{key: error message}`` of the episodes that raised or returned a bad result.
+    """
+    from tqdm import tqdm
+
+    from slim_fg.benchmark.executors import run_episodes
+
     failed: dict[str, str] = {}
-    n_run = 0
     with tqdm(
-        total=len(specs),
-        initial=n_skipped,
+        total=n_total,
+        initial=n_total - len(todo),
         desc="bench",
         unit="episode",
-        disable=not show,
+        disable=not show_progress,
         file=sys.stderr,
         dynamic_ncols=True,
     ) as bar:
-        for outcome in run_episodes(todo, function, config):
+        for outcome in run_episodes(todo, episode_fn, config):
             bar.update(1)
             spec = outcome.spec
-            if outcome.error is not None:
-                failed[spec.key] = outcome.error
-                logger.error("episode %s failed: %s", spec.key, outcome.error)
+            if outcome.error is not None or outcome.result is None:
+                failed[spec.key] = outcome.error or "no result"
+                logger.error("episode %s failed: %s", spec.key, failed[spec.key])
                 continue
-            assert outcome.result is not None  # set whenever error is None
             try:
                 record = make_record(spec, outcome.result, outcome.wall_time_s)
             except BenchmarkError as exc:
@@ -668,30 +703,36 @@ def run_benchmark(
                 logger.error("%s", exc)
                 continue
             if spec.trial == 0:
-                write_trajectory(out, spec.key, outcome.result)
+                write_trajectory(store.path.parent, spec.key, outcome.result)
             store.append(record)
             done[spec.key] = record
-            n_run += 1
             bar.set_postfix_str(spec.key, refresh=False)
-    records = tuple(done[spec.key] for spec in specs if spec.key in done)
-    outputs: tuple[Path, ...] = ()
-    if report and records:
-        from slim_fg.benchmark.report import write_report
+    return failed
 
-        outputs = tuple(write_report(records, out, scene_paths=_scene_paths(specs)))
-    extra = len(set(done) - planned_keys)
-    if extra:
-        logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
-    return BenchmarkResult(
-        out_dir=out,
-        n_planned=len(specs),
-        n_skipped=n_skipped,
-        n_run=n_run,
-        failed=failed,
-        records=records,
-        wall_time_s=time.perf_counter() - started,
-        outputs=outputs,
-    )
+
+@contextlib.contextmanager
+def sweep_lock(out_dir: Path) -> Iterator[None]:
+    """Hold an exclusive lock on ``out_dir`` (``out_dir/.lock``) so two sweeps never share it.
+
+    Raises :class:`BenchmarkError` at once if another process holds it. Where ``fcntl`` is
+    missing (Windows) no lock is taken.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(out_dir / LOCK_FILE, "a") as handle:
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise BenchmarkError(
+                f"{out_dir}: another slim-fg bench is running on this folder"
+            ) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
 
 
 def _scene_paths(specs: Iterable[EpisodeSpec]) -> dict[str, str]:
