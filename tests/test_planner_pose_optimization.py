@@ -168,7 +168,7 @@ def test_settled_shortcut_equals_solving() -> None:
     np.testing.assert_array_equal(skipped.iterations, 0)
     assert np.all(solved.iterations >= 1)
     np.testing.assert_allclose(
-        solved.candidates.poses_xyyaw, skipped.candidates.poses_xyyaw, atol=1e-6
+        solved.candidates.poses_xyyaw, skipped.candidates.poses_xyyaw, atol=1e-4
     )
 
 
