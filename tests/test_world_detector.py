@@ -106,6 +106,13 @@ def test_range_limit_per_size_class(class_name, size, seen_m, unseen_m):
     assert region.contains(T, points, size_class).tolist() == [True, False]
 
 
+def test_points_outside_the_bounds_are_not_in_region():
+    region = EffectiveRegion(WorldGeometry.from_scene(make_scene()))
+    T = camera_pose(1.0, 5.0, 0.0, 0.5, pitch_rad=0.4)  # looking down at the floor
+    points = np.array([[2.0, 5.0, 0.05], [2.0, 5.0, -0.05]])
+    assert region.contains(T, points, "cup").tolist() == [True, False]
+
+
 def test_min_range():
     scene = make_scene(sensor=SensorConfig(min_range_m=0.5))
     region = EffectiveRegion(WorldGeometry.from_scene(scene))

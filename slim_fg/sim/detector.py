@@ -24,7 +24,8 @@ A point p is in E of pose T for class c when
 3. it is not occluded: the first static surface on the ray camera -> p is no nearer than
    ``|p - camera| - visibility_margin_m``. The occluders are the static boxes
    (:meth:`slim_fg.scene.model.Scene.static_boxes`) minus the objects of class c themselves (a
-   sofa's particles at the true sofa position must not be hidden by the sofa's own box).
+   sofa's particles at the true sofa position must not be hidden by the sofa's own box);
+4. it lies inside the scene bounds (nothing is seen under the floor or outside the map).
 
 Detector (paper, simulation setup)
 ----------------------------------
@@ -263,6 +264,8 @@ class EffectiveRegion:
         self.visibility_margin_m = float(visibility_margin_m)
         self.vocabulary = vocabulary if vocabulary is not None else load_vocabulary()
         self.camera = PinholeCamera.from_sensor(self.sensor)
+        self._bounds_min = np.asarray(geometry.scene.bounds_min, dtype=np.float64)
+        self._bounds_max = np.asarray(geometry.scene.bounds_max, dtype=np.float64)
 
     def resolve(self, class_name: str) -> tuple[str | None, str]:
         """``(canonical class or None, size class)`` of a class name or a size-class name."""
@@ -304,6 +307,7 @@ class EffectiveRegion:
         delta = pts - T[:3, 3]
         distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
         candidate = (distance >= self.sensor.min_range_m) & (distance <= max_range)
+        candidate &= np.all((pts >= self._bounds_min) & (pts <= self._bounds_max), axis=1)
         index = np.flatnonzero(candidate)
         p_cam = delta[index] @ T[:3, :3]
         index = index[self.camera.in_frustum_camera(p_cam)]
