@@ -17,7 +17,7 @@ draws seeded random configurations of three *physical* boxes (two boxes either n
 one strictly smaller, or their interiors are disjoint: solid objects do not interpenetrate) and
 :func:`realised_triples` records which triples the predicates of :mod:`predicates` give them.
 Result (seeds 0-3 at 2e5 samples, seeds 10-11 at 3e6): the boxes realise exactly 137 triples,
-namely all 98 rule-consistent ones (so the rules never forbid a physically common scene) plus 39
+namely all 98 rule-consistent ones (so F_LC never gives weight 1 to an unrealisable triple) plus 39
 more (7 orbits under renumbering, :data:`GEOMETRIC_EXCEPTIONS`) that the rules forbid on
 purpose. Each exception needs a threshold artefact of the predicates: a container floor thinner
 than the On tolerance, contents flush with a container's rim, an intermediate object taller
@@ -51,6 +51,7 @@ __all__ = [
     "EntityKind",
     "consistency_mask",
     "consistency_table",
+    "describe_triple",
     "kind_mask",
     "pair_kind_masks",
     "permute_triples",
