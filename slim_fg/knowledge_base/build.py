@@ -20,7 +20,15 @@ from pathlib import Path
 from typing import Any
 
 from slim_fg.errors import CorpusError, KnowledgeBaseError
-from slim_fg.knowledge_base.corpus import CorpusReader, CorpusSpec, file_sha256, open_corpus
+from slim_fg.knowledge_base.corpus import (
+    CorpusReader,
+    CorpusSpec,
+    ReadStats,
+    TextBlock,
+    file_sha256,
+    open_corpus,
+    parse_text_block,
+)
 from slim_fg.knowledge_base.relation_counts import (
     KnowledgeConfig,
     MinedCounts,
@@ -74,6 +82,11 @@ def _mine_chunk(kind: str, chunk: list[Any]) -> MinedCounts:
     return _mine(kind, chunk, _WORKER["matcher"], _WORKER["vocabulary"])
 
 
+def _mine_block(block: TextBlock, matcher: PhraseMatcher | None = None) -> tuple[MinedCounts, ReadStats]:
+    captions, stats = parse_text_block(block)
+    return mine_captions(matcher or _WORKER["matcher"], captions), stats
+
+
 def _mine(kind: str, chunk: list[Any], matcher: PhraseMatcher, vocabulary: Vocabulary) -> MinedCounts:
     if kind == "captions":
         return mine_captions(matcher, chunk)
@@ -100,6 +113,29 @@ def _mine_reader(
 ) -> MinedCounts:
     total = MinedCounts()
     kind = reader.kind
+    if reader.format in ("text", "tsv"):
+        # Reading, decoding and mining all happen per block (in the workers when jobs > 1).
+        blocks: deque[Future[tuple[MinedCounts, ReadStats]]] = deque()
+
+        def _collect(result: tuple[MinedCounts, ReadStats]) -> None:
+            counts, stats = result
+            total.merge(counts)
+            reader.merge_stats(stats)
+            if progress is not None:
+                progress(stats.records)
+
+        for block in reader.text_blocks():
+            if pool is None:
+                _collect(_mine_block(block, matcher))
+                continue
+            blocks.append(pool.submit(_mine_block, block))
+            while len(blocks) > 2 * jobs:
+                _collect(blocks.popleft().result())
+        while blocks:
+            _collect(blocks.popleft().result())
+        if reader.stats.records == 0:
+            raise reader.empty_error()
+        return total
     if pool is None or kind == "conceptnet":
         for chunk in _chunks(reader.records()):
             total.merge(_mine(kind, chunk, matcher, vocabulary))

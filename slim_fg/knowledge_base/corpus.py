@@ -53,6 +53,8 @@ DEFAULT_TEXT_COLUMNS: tuple[str, ...] = ("caption", "text")
 
 _HEAD_BYTES = 65536
 _BINARY_BAD_FRACTION = 0.05
+#: Bytes per block of a TSV / text corpus (whole lines; parsed in worker processes).
+TEXT_BLOCK_BYTES = 1 << 21
 _MAX_BAD_EXAMPLES = 5
 csv.field_size_limit(1 << 24)
 
@@ -293,22 +295,62 @@ class CorpusReader:
             self.stats.records += 1
             yield record
         if self.stats.records == 0:
-            what = {"captions": "captions", "query-counts": "query counts", "conceptnet": "edges"}
-            raise CorpusError(
-                f"{self.path}: empty corpus: no {what[self.kind]} found "
-                f"({self.stats.lines_read} lines read, {self.stats.lines_skipped} skipped, "
-                f"format {self.format})"
-            )
+            raise self.empty_error()
 
     def _text(self) -> Iterator[str]:
-        for lineno, line in self._lines():
-            if not line.strip():
-                continue
-            caption = line.split("\t", 1)[0].strip()
-            if not caption:
-                self._bad(str(lineno), "empty caption (the caption must be the first field)")
-                continue
-            yield caption
+        for block in self.text_blocks():
+            captions, stats = parse_text_block(block)
+            self.merge_stats(stats)
+            self.stats.records -= len(captions)  # records() counts them as they are yielded
+            yield from captions
+
+    def text_blocks(self) -> Iterator[TextBlock]:
+        """The file cut into :class:`TextBlock` s of whole lines (TSV and text formats).
+
+        Parse each with :func:`parse_text_block` (here or in a worker process), then add its
+        :class:`ReadStats` with :meth:`merge_stats`.
+        """
+        handle = _open_binary(self.path)
+        first_line = 1
+        rest = b""
+        try:
+            while True:
+                data = handle.read(TEXT_BLOCK_BYTES)
+                if not data:
+                    break
+                data = rest + data
+                cut = data.rfind(b"\n") + 1
+                if cut == 0:
+                    rest = data
+                    continue
+                block, rest = data[:cut], data[cut:]
+                yield TextBlock(str(self.path), first_line, block, self.skip_bad_lines)
+                first_line += block.count(b"\n")
+            if rest:
+                yield TextBlock(str(self.path), first_line, rest, self.skip_bad_lines)
+        except (OSError, EOFError, zlib.error) as exc:
+            raise CorpusError(
+                f"{self.path}:{first_line}: corrupt or truncated data ({exc})"
+            ) from exc
+        finally:
+            handle.close()
+
+    def merge_stats(self, stats: ReadStats) -> None:
+        """Add the statistics of one parsed block to this reader's :attr:`stats`."""
+        self.stats.lines_read += stats.lines_read
+        self.stats.lines_skipped += stats.lines_skipped
+        self.stats.records += stats.records
+        room = _MAX_BAD_EXAMPLES - len(self.stats.bad_examples)
+        self.stats.bad_examples.extend(stats.bad_examples[: max(room, 0)])
+
+    def empty_error(self) -> CorpusError:
+        """The error for a file that yielded no record."""
+        what = {"captions": "captions", "query-counts": "query counts", "conceptnet": "edges"}
+        return CorpusError(
+            f"{self.path}: empty corpus: no {what[self.kind]} found "
+            f"({self.stats.lines_read} lines read, {self.stats.lines_skipped} skipped, "
+            f"format {self.format})"
+        )
 
     def _csv(self) -> Iterator[str]:
         lines = self._lines(keep_newline=True)
@@ -437,6 +479,92 @@ class CorpusReader:
             if start_parts[2] != "en" or end_parts[2] != "en":
                 continue  # another language: valid, but not ours
             yield start_parts[3].replace("_", " "), end_parts[3].replace("_", " "), weight
+
+
+@dataclass(frozen=True)
+class TextBlock:
+    """Whole lines of a TSV / text corpus, to be parsed by :func:`parse_text_block`.
+
+    Attributes
+    ----------
+    path : the corpus file (for messages).
+    first_line : line number of the first line in ``data`` (1-based).
+    data : the raw (decompressed) bytes, ending with a newline unless at end of file.
+    skip_bad_lines : skip and count malformed lines instead of raising.
+    """
+
+    path: str
+    first_line: int
+    data: bytes
+    skip_bad_lines: bool
+
+
+def parse_text_block(block: TextBlock) -> tuple[list[str], ReadStats]:
+    """Captions (first tab-separated field, stripped) of a block, and its statistics.
+
+    Blank lines are ignored. A line with a NUL byte, invalid UTF-8 or an empty first field is
+    malformed: :class:`CorpusError` naming ``file:line``, or skipped and counted.
+
+    Raises
+    ------
+    CorpusError
+        On a malformed line unless ``block.skip_bad_lines``.
+    """
+    stats = ReadStats()
+    data = block.data
+    n_lines = data.count(b"\n") + (0 if data.endswith(b"\n") else 1)
+    stats.lines_read = n_lines
+    text: str | None = None
+    if b"\x00" not in data:
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            text = None
+    if text is not None:
+        if block.first_line == 1 and text.startswith("\ufeff"):
+            text = text[1:]
+        lines = text.split("\n")
+        if lines and lines[-1] == "":
+            lines.pop()
+        if "\t" not in text:
+            captions = [c for c in (line.strip() for line in lines) if c]
+            stats.records = len(captions)
+            return captions, stats
+        firsts = [line.split("\t", 1)[0].strip() for line in lines]
+        if all(firsts):
+            stats.records = len(firsts)
+            return firsts, stats
+    # Slow path: line by line, to name the bad line.
+    captions = []
+    for offset, raw in enumerate(data.split(b"\n")[:n_lines]):
+        lineno = block.first_line + offset
+        reason = None
+        line = ""
+        if b"\x00" in raw:
+            reason = "NUL byte (binary data)"
+        else:
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                reason = f"not valid UTF-8 ({exc.reason} at byte {exc.start})"
+        if reason is None:
+            if lineno == 1 and line.startswith("\ufeff"):
+                line = line[1:]
+            if not line.strip():
+                continue
+            caption = line.split("\t", 1)[0].strip()
+            if caption:
+                captions.append(caption)
+                continue
+            reason = "empty caption (the caption must be the first field)"
+        message = f"{block.path}:{lineno}: {reason}"
+        if not block.skip_bad_lines:
+            raise CorpusError(message + " (use --skip-bad-lines to skip such lines)")
+        stats.lines_skipped += 1
+        if len(stats.bad_examples) < _MAX_BAD_EXAMPLES:
+            stats.bad_examples.append(message)
+    stats.records = len(captions)
+    return captions, stats
 
 
 def open_corpus(
