@@ -21,7 +21,7 @@ Output: a :class:`NavigationGrid` with
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -366,11 +366,11 @@ class DistanceField:
     predecessors : (nx * ny,) predecessor of each flat cell on its shortest path (-9999: none).
     """
 
-    grid: NavigationGrid
+    grid: NavigationGrid = field(repr=False)
     start_xy: NDArray[np.float64]
     start_cell: NDArray[np.int64]
-    cell_distance_m: NDArray[np.float64]
-    predecessors: NDArray[np.int64]
+    cell_distance_m: NDArray[np.float64] = field(repr=False)
+    predecessors: NDArray[np.int64] = field(repr=False)
 
     def at(
         self,
