@@ -84,7 +84,8 @@ def test_bench_cli_smoke(scene_file, tmp_path, capsys):
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 12
 
 
-def test_bench_cli_exit_1_when_episodes_fail(scene_file, tmp_path, capsys):
+def test_bench_cli_exit_1_when_episodes_fail(scene_file, tmp_path, capsys, monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))  # import test_bench_harness by name
     out = tmp_path / "bench"
     args = bench_args(scene_file, out)
     args[args.index("slim_fg.benchmark.synthetic:synthetic_episode")] = (
