@@ -61,7 +61,7 @@ def test_dict_prior_is_a_relation_prior() -> None:
     assert isinstance(DictPrior(), RelationPrior)
 
 
-@pytest.mark.parametrize("n", [2, 3, 5, 8])
+@pytest.mark.parametrize("n", [2, 3, 5, 8, 50])
 def test_counts_and_layout(n: int) -> None:
     g = build_relation_graph(objects(n), DictPrior())
     p, t = n * (n - 1) // 2, n * (n - 1) * (n - 2) // 6
