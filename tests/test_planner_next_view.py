@@ -145,3 +145,18 @@ def test_bad_input_raises() -> None:
         select_next_view(
             target, {"table": target}, {}, np.zeros(2), None, free, None, target_class="cup"
         )
+
+
+def test_planner_config_from_sensor_config() -> None:
+    from types import SimpleNamespace
+
+    sensor = SimpleNamespace(
+        hfov_rad=1.0,
+        vfov_rad=0.8,
+        min_range_m=0.3,
+        camera_height_m=1.1,
+        range_by_size_m={"small": 2.5, "mid": 4.0, "large": 5.0},
+    )
+    cfg = PlannerConfig.from_sensor_config(sensor, "large", view=ViewConfig(radius_m=2.0))
+    assert cfg.view.camera_height_m == 1.1 and cfg.view.radius_m == 2.0
+    assert cfg.sensor.max_range_m == 5.0 and cfg.sensor.vfov_rad == 0.8

@@ -190,18 +190,22 @@ def main() -> int:
     stages = ["gmms", "candidates", "optimization", "navigation", "landmarks", "utility", "total"]
     rows: dict[str, list[float]] = {s: [] for s in stages}
     nav_pass: list[float] = []
+    cpu_total: list[float] = []
     n_cands, n_feasible, n_components = [], [], []
     for step_rng in spawn_rngs(rng, args.steps):
         particles = draw_particles(world, step_rng)
+        c0 = time.process_time()
         t0 = time.perf_counter()
         gmms: dict[str, LocationGMM] = {
             name: fit_location_gmm(pos, np.zeros(len(pos)), gmm_config, rng=step_rng)
             for name, pos in particles.items()
         }
         t1 = time.perf_counter()
+        c1 = time.process_time()
         if world.nav_field is not None:
             nav = world.nav_field(world.robot_xy)  # the world's one Dijkstra pass per step
         nav_pass.append(time.perf_counter() - t1)
+        c2 = time.process_time()
         target_gmm = gmms.pop(world.target)
         choice = select_next_view(
             target_gmm,
@@ -216,6 +220,7 @@ def main() -> int:
             method=args.method,
             rng=step_rng,
         )
+        cpu_total.append(c1 - c0 + time.process_time() - c2)
         rows["gmms"].append(t1 - t0)
         for stage in stages[1:-1]:
             rows[stage].append(choice.timings_s[stage])
@@ -243,6 +248,14 @@ def main() -> int:
             f"{'(nav pass)':<14}{np.median(ms):>11.1f}{np.percentile(ms, 90):>9.1f}"
             "   world's Dijkstra sweep, not in total"
         )
+    ms = 1e3 * np.asarray(cpu_total)
+    print(
+        f"{'total (CPU)':<14}{np.median(ms):>11.1f}{np.percentile(ms, 90):>9.1f}"
+        "   process CPU time of the same work (less sensitive to other load)"
+    )
+    import os
+
+    print(f"load average at the end: {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     ratio = float(np.median(rows["total"])) * 1e3 / AIM_MS
     print(f"median total / {AIM_MS:.0f} ms aim = {ratio:.2f}")
     return 0

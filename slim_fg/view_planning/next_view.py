@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from types import MappingProxyType
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,6 +85,34 @@ class PlannerConfig:
         if any(not (np.isfinite(s) and s > 0.0) for s in scales):
             raise ValueError(f"PlannerConfig.fallback_radius_scales must be > 0, got {scales}")
         object.__setattr__(self, "fallback_radius_scales", scales)
+
+    @classmethod
+    def from_sensor_config(
+        cls,
+        sensor: Any,
+        size_class: str,
+        *,
+        view: ViewConfig | None = None,
+        optimization: PoseOptimizationConfig | None = None,
+        utility: UtilityConfig | None = None,
+    ) -> PlannerConfig:
+        """Planner settings for a target of ``size_class`` seen by a scene's camera.
+
+        Parameters
+        ----------
+        sensor : a ``slim_fg.scene.model.SensorConfig`` (or anything with ``hfov_rad``,
+            ``vfov_rad``, ``min_range_m``, ``range_by_size_m`` and ``camera_height_m``).
+        size_class : the target's size class (``vocab.get(target).size_class``).
+        view, optimization, utility : overrides; the view's camera height is always taken from
+            ``sensor.camera_height_m``.
+        """
+        base_view = view if view is not None else ViewConfig()
+        return cls(
+            view=replace(base_view, camera_height_m=float(sensor.camera_height_m)),
+            sensor=SensorGeometry.from_sensor_config(sensor, size_class),
+            optimization=optimization if optimization is not None else PoseOptimizationConfig(),
+            utility=utility if utility is not None else UtilityConfig(),
+        )
 
 
 @dataclass(frozen=True)
