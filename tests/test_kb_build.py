@@ -27,7 +27,10 @@ R = {label: k for k, label in enumerate(RELATIONS)}
 def test_bundled_build_reproduces_default_kb(tmp_path: Path) -> None:
     out = tmp_path / "default.json"
     assert main(["kb", "build", "--out", str(out)]) == 0
-    assert out.read_bytes() == default_kb_path().read_bytes()
+    assert out.read_bytes() == default_kb_path().read_bytes(), (
+        "knowledge/kb/default.json is stale (vocabulary, corpus or mining changed): "
+        "rebuild it with `slim-fg kb build --out knowledge/kb/default.json`"
+    )
 
 
 def test_default_kb_orderings() -> None:
@@ -168,3 +171,24 @@ def test_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> No
     bad_kb.write_text(json.dumps(data))
     _fails(["kb", "show", str(bad_kb)], capsys, "schema_version")
     _fails(["kb", "show", str(binary)], capsys, "b.txt")
+
+
+def test_subset_vocabulary_and_bad_settings(tmp_path: Path) -> None:
+    from slim_fg.knowledge_base import KnowledgeConfig
+    from slim_fg.vocabulary import load_vocabulary
+
+    vocab = load_vocabulary().subset(["cup", "table", "kitchen"])
+    corpus = tmp_path / "c.txt"
+    # "plate" is not a class of this vocabulary, so "a cup and a plate on the table" has no
+    # class right before "on": only "mugs on the kitchen table" counts for (cup, table).
+    corpus.write_text("a cup and a plate on the table\nmugs on the kitchen table\n")
+    kb = build_knowledge_base([corpus], vocabulary=vocab)
+    assert kb.classes == ("cup", "table", "kitchen")
+    assert kb.counts("cup", "table")["On"] == 1
+    assert kb.denominators[:, kb.index("table")].tolist() == [0, 2, 0]
+    with pytest.raises(KnowledgeBaseError, match="in the vocabulary but not in knowledge base"):
+        kb.distribution("sofa", "cup")
+    with pytest.raises(KnowledgeBaseError, match="jobs must be an integer"):
+        build_knowledge_base([DATA / "sentences.txt"], jobs=0)
+    with pytest.raises(KnowledgeBaseError, match="mention_rate"):
+        KnowledgeConfig(mention_rate=0.0)

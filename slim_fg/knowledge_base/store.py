@@ -111,7 +111,16 @@ class KnowledgeBase:
         VocabularyError
             If no class of this KB is named by ``phrase`` (the message lists the valid names).
         """
-        return self._index[self.vocabulary.canonical(phrase)]
+        try:
+            return self._index[self.vocabulary.canonical(phrase)]
+        except VocabularyError:
+            hint = _newer_vocabulary_hint(phrase)
+            if hint:
+                raise KnowledgeBaseError(
+                    f"class {phrase!r} is in the vocabulary but not in knowledge base "
+                    f"{self.name!r}; {hint}"
+                ) from None
+            raise
 
     def _pair(self, subject: str, obj: str) -> tuple[int, int]:
         i, j = self.index(subject), self.index(obj)
@@ -172,6 +181,18 @@ class KnowledgeBase:
             "counts": {label: _number(v) for label, v in zip(RELATIONS, self.counts_array[i, j])},
             "support": int(self.support_array[i, j]),
         }
+
+
+def _newer_vocabulary_hint(phrase: str) -> str:
+    """A rebuild hint when ``phrase`` names a class of the bundled vocabulary (else "")."""
+    from slim_fg.vocabulary import load_vocabulary
+
+    try:
+        if phrase in load_vocabulary():
+            return "rebuild it: slim-fg kb build --out knowledge/kb/default.json"
+    except (VocabularyError, FileNotFoundError):
+        pass
+    return ""
 
 
 def _number(value: float) -> float:
