@@ -107,6 +107,10 @@ def test_duplicate_classes_get_numbered_names_and_uniform_prior(kb) -> None:
     assert [e.name for e in ents] == ["cup", "cup#2", "coffee table"]
     g = build_relation_graph(ents, kb)
     np.testing.assert_allclose(g.unary[0], np.full(6, 1 / 6))
+    # an explicit Entity with a synonym is canonicalised, so mug/cup is a same-class pair too
+    g2 = build_relation_graph([Entity("mine", "mug"), "cup", "kitchen"], kb)
+    assert g2.entities[0].class_name == "cup"
+    np.testing.assert_allclose(g2.unary[0], np.full(6, 1 / 6))
     with pytest.raises(ValueError, match="unique; repeated: a"):
         make_entities([Entity("a", "cup"), Entity("a", "table")])
 

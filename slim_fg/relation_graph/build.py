@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 
@@ -228,7 +228,7 @@ def make_entities(
 
     A string is a class phrase (any vocabulary phrase, spaces or underscores); its entity is
     named by the canonical class name, and repeated classes are numbered ``"cup"``, ``"cup#2"``,
-    ... :class:`Entity` objects are kept as they are.
+    ... :class:`Entity` objects are kept, their ``class_name`` canonicalised when the vocabulary knows it.
 
     Raises
     ------
@@ -243,6 +243,9 @@ def make_entities(
     for e in entities:
         if isinstance(e, Entity):
             ent = e
+            if vocab is not None and e.class_name in vocab:
+                # "mug" and "cup" are one class: compare and look up canonical names only
+                ent = replace(e, class_name=vocab.canonical(e.class_name))
         elif isinstance(e, str):
             if vocab is None:
                 from slim_fg.vocabulary import load_vocabulary
