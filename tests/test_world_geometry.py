@@ -89,3 +89,18 @@ def test_empty_caster_and_class_exclusion():
     assert without_cups.ids == ("wall_south", "wall_north", "lintel")
     assert geometry.raycaster_without("sofa") is geometry.raycaster
     assert geometry.raycaster_without("cup") is without_cups  # cached
+
+
+def test_any_hit_and_nearest_hit_visibility_agree():
+    """visible() without own_box uses open3d's any-hit test; with own_box = -1 everywhere it
+    casts for the nearest hit. Both must give the same answer."""
+    geometry = WorldGeometry.from_scene(doorway_scene())
+    rng = np.random.default_rng(4)
+    origin = np.array([3.0, 4.0, 1.0])
+    points = rng.uniform([0, 0, 0], [10, 10, 2.5], size=(5000, 3))
+    fast = geometry.raycaster.visible(origin, points, margin_m=0.05)
+    slow = geometry.raycaster.visible(
+        origin, points, margin_m=0.05, own_box=np.full(5000, -1, dtype=np.int64)
+    )
+    assert np.array_equal(fast, slow)
+    assert 0.3 < fast.mean() < 0.9  # both sides of the wall are sampled

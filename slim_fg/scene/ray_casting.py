@@ -184,7 +184,9 @@ class BoxRaycaster:
         """Whether each point is seen from its origin (one batched cast).
 
         A point is visible if the first surface on the segment origin -> point lies no nearer
-        than ``distance - margin_m``, or if that surface belongs to the point's own box.
+        than ``distance - margin_m``, or if that surface belongs to the point's own box. Without
+        ``own_box`` this is an any-hit test (open3d ``test_occlusions``) on the shortened
+        segments; with it, a nearest-hit cast (``cast_rays``).
 
         Parameters
         ----------
@@ -205,11 +207,30 @@ class BoxRaycaster:
         unit = np.zeros_like(delta)
         unit[long_enough] = delta[long_enough] / distance[long_enough, None]
         origins_b = np.broadcast_to(np.asarray(origins, dtype=np.float64), points.shape)
-        hits = self.cast(origins_b[long_enough], unit[long_enough])
         visible = np.ones(points.shape[0], dtype=bool)
+        if own_box is None:
+            # Any-hit test on the segments [origin, point - margin]: open3d's test_occlusions
+            # stops at the first hit (about 5x faster than casting for the nearest one).
+            reach = distance - margin_m
+            cast = np.flatnonzero(long_enough & (reach > 0.0))
+            visible[cast] = ~self._any_hit(origins_b[cast], unit[cast] * reach[cast, None])
+            return visible
+        hits = self.cast(origins_b[long_enough], unit[long_enough])
         clear = hits.t_hit_m >= distance[long_enough] - margin_m
-        if own_box is not None:
-            own = np.asarray(own_box, dtype=np.int64).reshape(-1)[long_enough]
-            clear |= (own >= 0) & (hits.box_index == own)
+        own = np.asarray(own_box, dtype=np.int64).reshape(-1)[long_enough]
+        clear |= (own >= 0) & (hits.box_index == own)
         visible[long_enough] = clear
         return visible
+
+    def _any_hit(
+        self, origins: NDArray[np.float64], segments: NDArray[np.float64]
+    ) -> NDArray[np.bool_]:
+        """(n,) True where a surface lies on ``origin + t * segment`` for t in [0, 1] (one call)."""
+        n = segments.shape[0]
+        if n == 0 or self._geometry_id is None:
+            return np.zeros(n, dtype=bool)
+        rays = np.empty((n, 6), dtype=np.float32)
+        rays[:, :3] = origins
+        rays[:, 3:] = segments
+        result = self._scene.test_occlusions(self._o3d.core.Tensor(rays), tnear=0.0, tfar=1.0)
+        return np.asarray(result.numpy(), dtype=bool)
