@@ -720,7 +720,8 @@ def score_relations(
     cn_pseudo = np.where(valid[..., :5], cn_pseudo, 0.0)
     kappa = config.pair_prior_strength
     a = kappa * prior_shape + cn_pseudo
-    shape = (s[..., None] * q_ml + a) / (s[..., None] + a.sum(axis=-1, keepdims=True))
+    # (0 / 0 only on the diagonal of a class alone in its group; the diagonal is zeroed below)
+    shape = _safe_div(s[..., None] * q_ml + a, s[..., None] + a.sum(axis=-1, keepdims=True))
     shape = np.where(valid[..., :5], shape, 0.0)
     shape = _normalize(shape)
 
