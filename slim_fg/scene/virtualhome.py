@@ -62,6 +62,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError, VocabularyError
+from slim_fg.io_utils import open_text
 from slim_fg.scene.model import (
     Box,
     Obstacle,
@@ -209,9 +210,9 @@ def _node_box(node: Mapping[str, Any]) -> Box | None:
 
 
 def read_graph(path: str | Path) -> dict[str, Any]:
-    """Read a VirtualHome graph JSON (SceneError if it is not one)."""
+    """Read a VirtualHome graph JSON, plain or gzip (SceneError if it is not one)."""
     try:
-        with open(path, encoding="utf-8") as handle:
+        with open_text(path) as handle:
             graph = json.load(handle)
     except json.JSONDecodeError as exc:
         raise SceneError(f"{path}: not valid JSON: {exc}") from None
@@ -473,7 +474,7 @@ def scene_from_virtualhome(
     source = "virtualhome graph"
     if isinstance(graph, str | Path):
         source = str(graph)
-        name = name or Path(graph).stem.removesuffix("_graph")
+        name = name or Path(graph).name.split(".")[0].removesuffix("_graph")
         graph = read_graph(graph)
     name = name or "virtualhome"
     sensor = sensor or SensorConfig()

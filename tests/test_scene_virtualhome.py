@@ -1,0 +1,161 @@
+"""VirtualHome import: a tiny hand-made graph with exact expectations, and the four example graphs
+(trimmed copies in tests/data/virtualhome/, MIT licence)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slim_fg.cli.main import main
+from slim_fg.errors import SceneError
+from slim_fg.scene.scene_file import load_scene
+from slim_fg.scene.validation import check_start_pose
+from slim_fg.scene.virtualhome import map_class, scene_from_virtualhome, unity_to_world
+from slim_fg.vocabulary import load_vocabulary
+
+DATA = Path(__file__).parent / "data" / "virtualhome"
+TINY = DATA / "tiny_graph.json"
+
+
+def test_frame_conversion_swaps_y_and_z():
+    np.testing.assert_allclose(unity_to_world([1.0, 2.0, 3.0]), [1.0, 3.0, 2.0])
+    # a left-handed Unity triad (x right, y up, z forward) becomes right-handed: x cross y = z
+    ex, ey, ez = (unity_to_world(v) for v in np.eye(3))
+    # Unity's (x, z) plane is our floor; Unity's up is our z
+    np.testing.assert_allclose(ey, [0, 0, 1])
+    assert np.linalg.det(np.stack([ex, ez, ey])) == pytest.approx(1.0)
+
+
+def test_class_map():
+    vocab = load_vocabulary()
+    assert map_class("mug", vocab) == "cup"
+    assert map_class("computer", vocab) == "laptop"
+    assert map_class("coffeemaker", vocab) == "coffee machine"
+    assert map_class("kitchentable", vocab) == "dining table"
+    assert map_class("coffeetable", vocab) == "coffee table"
+    assert map_class("kitchencounter", vocab) == "counter"
+    assert map_class("tvstand", vocab) == "tv stand"
+    assert map_class("bookshelf", vocab) == "shelf"
+    assert map_class("fridge", vocab) == "fridge"  # through the vocabulary's phrases
+    assert map_class("coffeepot", vocab) is None  # would be a second coffee machine
+    assert map_class("garbagecan", vocab) is None  # unknown: an anonymous obstacle if large
+
+
+def test_tiny_graph_import_exact():
+    scene = scene_from_virtualhome(TINY, seed=3)
+    assert scene.name == "tiny"
+    np.testing.assert_allclose(scene.bounds_min, [-1.45, -1.45, 0.0])
+    np.testing.assert_allclose(scene.bounds_max, [3.95, 1.45, 2.5])
+    rooms = {r.id: (r.class_name, r.polygon.tolist()) for r in scene.rooms}
+    assert rooms == {
+        "kitchen": ("kitchen", [[-1.25, -1.25], [1.25, -1.25], [1.25, 1.25], [-1.25, 1.25]]),
+        "living_room": ("living room", [[1.25, -1.25], [3.75, -1.25], [3.75, 1.25], [1.25, 1.25]]),
+    }
+    walls = sorted(
+        (tuple(np.round(o.box.center, 4)), tuple(np.round(o.box.size, 4)))
+        for o in scene.obstacles
+        if o.kind == "wall"
+    )
+    assert walls == sorted(
+        [
+            ((-1.25, 0.0, 1.25), (0.1, 2.6, 2.5)),  # west
+            ((3.75, 0.0, 1.25), (0.1, 2.6, 2.5)),  # east
+            ((1.25, -1.25, 1.25), (5.1, 0.1, 2.5)),  # south, both tiles merged
+            ((1.25, 1.25, 1.25), (5.1, 0.1, 2.5)),  # north
+            # between the rooms, cut by the 0.93 m door jamb at y = 0
+            ((1.25, -0.8825, 1.25), (0.1, 0.835, 2.5)),
+            ((1.25, 0.8825, 1.25), (0.1, 0.835, 2.5)),
+        ]
+    )
+    # the unmapped floor-standing garbage can is an anonymous obstacle; rug and book are dropped
+    furniture = [o for o in scene.obstacles if o.kind == "furniture"]
+    assert [o.id for o in furniture] == ["garbagecan_21"]
+    np.testing.assert_allclose(furniture[0].box.center, [2.5, 0.9, 0.2])
+    np.testing.assert_allclose(furniture[0].box.size, [0.3, 0.3, 0.4])
+    landmarks = {o.id: o for o in scene.landmarks()}
+    assert sorted(landmarks) == ["counter_10", "fridge_13", "sofa_20"]
+    # Unity (0, 0.45, 1.0) size (2, 0.9, 0.5) -> ours centre (0, 1.0, 0.45), size (2, 0.5, 0.9);
+    # it cut 0.05 m into the north wall (face at y = 1.2) and is trimmed back to it
+    np.testing.assert_allclose(landmarks["counter_10"].box.center, [0.0, 0.975, 0.45])
+    np.testing.assert_allclose(landmarks["counter_10"].box.size, [2.0, 0.45, 0.9])
+    np.testing.assert_allclose(landmarks["sofa_20"].box.center, [2.5, -0.8, 0.4])
+    targets = {t.class_name: t for t in scene.targets()}
+    assert sorted(targets) == ["coffee machine", "cup"]  # no computer, no desk: no laptop
+    cup = targets["cup"]
+    # one mug ON the counter; the other is INSIDE the closed fridge and dropped
+    assert len(cup.placements) == 1
+    assert cup.placements[0].support == "counter_10"
+    np.testing.assert_allclose(cup.placements[0].center, [0.3, 1.0, 0.9 + 0.11 / 2])
+    np.testing.assert_allclose(cup.box.size, [0.09, 0.09, 0.11])  # the vocabulary's cup
+    machine = targets["coffee machine"]
+    assert machine.placements[0].support == "counter_10"
+    np.testing.assert_allclose(machine.placements[0].center, [-0.5, 1.0, 0.9 + 0.2])
+    # start pose: free, inside a room, reproducible
+    assert check_start_pose(scene) == []
+    assert scene.room_at(np.array([scene.start_pose[:2]]))[0] >= 0
+    assert scene_from_virtualhome(TINY, seed=3).start_pose == scene.start_pose
+
+
+def test_explicit_missing_target_is_an_error():
+    with pytest.raises(SceneError, match="'laptop'"):
+        scene_from_virtualhome(TINY, targets=["laptop"])
+    scene = scene_from_virtualhome(TINY, targets=["mug"])
+    assert [t.class_name for t in scene.targets()] == ["cup"]
+
+
+def test_malformed_graph(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"nodes": []}))
+    with pytest.raises(SceneError, match="not a VirtualHome graph"):
+        scene_from_virtualhome(bad)
+    bad.write_text("{nope")
+    with pytest.raises(SceneError, match="not valid JSON"):
+        scene_from_virtualhome(bad)
+    out = tmp_path / "out.yaml"
+    assert main(["scene", "import", str(bad), "--format", "virtualhome", "--out", str(out)]) == 2
+    assert not out.exists()
+
+
+def test_cli_import_tiny(tmp_path, capsys):
+    out = tmp_path / "tiny.yaml"
+    rc = main(
+        ["scene", "import", str(TINY), "--format", "virtualhome", "--out", str(out), "--seed", "3"]
+    )
+    assert rc == 0
+    assert "2 rooms, 7 obstacles, 3 landmarks, 2 targets" in capsys.readouterr().out
+    scene = load_scene(out)
+    assert scene.start_pose == scene_from_virtualhome(TINY, seed=3).start_pose
+    assert [t.id for t in scene.targets()] == ["coffee_machine", "cup"]
+
+
+#: per graph: rooms, walls, landmarks, placements per target (coffee machine, laptop, cup)
+EXPECTED = {
+    1: (4, 18, 39, [2, 2, 2]),
+    2: (4, 18, 37, [2, 2, 2]),
+    3: (5, 22, 47, [2, 2, 2]),
+    4: (4, 18, 42, [2, 2, 3]),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k", sorted(EXPECTED))
+def test_example_graphs_import_and_validate(k):
+    scene = scene_from_virtualhome(DATA / f"TestScene{k}_graph.trimmed.json")  # validates
+    rooms, walls, landmarks, placements = EXPECTED[k]
+    assert len(scene.rooms) == rooms
+    assert sum(o.kind == "wall" for o in scene.obstacles) == walls
+    assert len(scene.landmarks()) == landmarks
+    assert [t.class_name for t in scene.targets()] == ["coffee machine", "laptop", "cup"]
+    assert [len(t.placements) for t in scene.targets()] == placements
+    assert sorted({r.class_name for r in scene.rooms}) == [
+        "bathroom",
+        "bedroom",
+        "kitchen",
+        "living room",
+    ]
+    # every target placement rests on an imported landmark
+    ids = {o.id for o in scene.landmarks()}
+    assert all(p.support in ids for t in scene.targets() for p in t.placements)
