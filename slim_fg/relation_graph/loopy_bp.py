@@ -38,6 +38,7 @@ cheap.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import warnings
 from dataclasses import dataclass, field
@@ -84,6 +85,11 @@ class BPConfig:
         use for tables whose entries span more than ~1e300.
     warn : bool
         Emit :class:`~slim_fg.errors.ConvergenceWarning` when ``max_iter`` is reached.
+    blas_threads : int or None
+        BLAS threads during the run (via threadpoolctl). The contractions are thin
+        ``(6, 36) @ (36, F)`` products, for which one thread is fastest and immune to other load
+        (multi-threaded OpenBLAS was 3x slower at 50 entities on a busy 2-core VM). ``None``
+        keeps the library default.
     """
 
     schedule: Schedule = "parallel"
@@ -92,6 +98,7 @@ class BPConfig:
     max_iter: int = 1000
     log_domain: bool = False
     warn: bool = True
+    blas_threads: int | None = 1
 
     def __post_init__(self) -> None:
         if self.schedule not in ("parallel", "sequential"):
@@ -104,6 +111,8 @@ class BPConfig:
             raise ValueError(f"BPConfig.tol must be > 0, got {self.tol!r}")
         if int(self.max_iter) < 1 or int(self.max_iter) != self.max_iter:
             raise ValueError(f"BPConfig.max_iter must be an integer >= 1, got {self.max_iter!r}")
+        if self.blas_threads is not None and int(self.blas_threads) < 1:
+            raise ValueError(f"BPConfig.blas_threads must be None or >= 1, got {self.blas_threads!r}")
 
 
 #: libDAI's ``BP[updates=PARALL,damping=0.5,tol=1e-9,maxiter=1000]``: the parity reference and
@@ -428,6 +437,22 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
             f"run_loopy_bp needs a CompiledFactorGraph, got {type(graph).__name__}; use "
             "CompiledFactorGraph.from_pgmpy(model) for a pgmpy FactorGraph"
         )
+    with _blas_threads(config.blas_threads):
+        return _run(graph, config)
+
+
+def _blas_threads(n: int | None) -> contextlib.AbstractContextManager[object]:
+    """Limit BLAS threads to ``n`` for the duration of a run (no-op if None or unavailable)."""
+    if n is None:
+        return contextlib.nullcontext()
+    try:
+        from threadpoolctl import threadpool_limits  # a scikit-learn dependency
+    except ImportError:  # pragma: no cover
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=n, user_api="blas")
+
+
+def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
     eng = _Engine(graph, config)
     fast = eng.uniform_card and config.schedule == "parallel" and not (
         config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
@@ -444,7 +469,7 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
                 f"{it} iterations: largest belief change {change:.3g} > tol {config.tol:g}; "
                 "try schedule='sequential' or damping=0.5"
             ),
-            stacklevel=2,
+            stacklevel=3,
         )
     margs = tuple(
         beliefs[eng.offsets[i]:eng.offsets[i + 1]].copy() for i in range(graph.n_variables)
