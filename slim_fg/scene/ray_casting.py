@@ -213,7 +213,7 @@ class BoxRaycaster:
             # stops at the first hit (about 5x faster than casting for the nearest one).
             reach = distance - margin_m
             cast = np.flatnonzero(long_enough & (reach > 0.0))
-            visible[cast] = ~self._any_hit(origins_b[cast], unit[cast] * reach[cast, None])
+            visible[cast] = ~self.any_hit(origins_b[cast], unit[cast] * reach[cast, None])
             return visible
         hits = self.cast(origins_b[long_enough], unit[long_enough])
         clear = hits.t_hit_m >= distance[long_enough] - margin_m
@@ -222,10 +222,21 @@ class BoxRaycaster:
         visible[long_enough] = clear
         return visible
 
-    def _any_hit(
+    def any_hit(
         self, origins: NDArray[np.float64], segments: NDArray[np.float64]
     ) -> NDArray[np.bool_]:
-        """(n,) True where a surface lies on ``origin + t * segment`` for t in [0, 1] (one call)."""
+        """Any-hit test of many segments in one open3d call (``test_occlusions``).
+
+        Parameters
+        ----------
+        origins : (n, 3) or (3,) segment starts [m].
+        segments : (n, 3) segment vectors [m] (start -> end).
+
+        Returns
+        -------
+        (n,) bool, True where a surface lies on ``origin + t * segment`` for some t in [0, 1].
+        """
+        segments = np.asarray(segments, dtype=np.float64).reshape(-1, 3)
         n = segments.shape[0]
         if n == 0 or self._geometry_id is None:
             return np.zeros(n, dtype=bool)

@@ -304,17 +304,28 @@ class EffectiveRegion:
         pts = _check_points(points)
         canonical, size_class = self.resolve(class_name)
         max_range = self.sensor.range_for(size_class)
-        delta = pts - T[:3, 3]
-        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
-        candidate = (distance >= self.sensor.min_range_m) & (distance <= max_range)
-        candidate &= np.all((pts >= self._bounds_min) & (pts <= self._bounds_max), axis=1)
-        index = np.flatnonzero(candidate)
-        p_cam = delta[index] @ T[:3, :3]
-        index = index[self.camera.in_frustum_camera(p_cam)]
+        origin = T[:3, 3]
+        delta = pts - origin
+        squared = np.einsum("ij,ij->i", delta, delta)
+        min_range = self.sensor.min_range_m
+        # Cheap filters first, each on the survivors of the previous one.
+        index = np.flatnonzero((squared >= min_range * min_range) & (squared <= max_range**2))
+        sub = pts[index]
+        index = index[np.all((sub >= self._bounds_min) & (sub <= self._bounds_max), axis=1)]
+        rays = delta[index]
+        in_view = self.camera.in_frustum_camera(rays @ T[:3, :3])
+        index, rays = index[in_view], rays[in_view]
         inside = np.zeros(pts.shape[0], dtype=bool)
-        if index.size:
-            caster = self.geometry.raycaster_without(canonical)
-            inside[index] = caster.visible(T[:3, 3], pts[index], margin_m=self.visibility_margin_m)
+        if index.size == 0:
+            return inside
+        # Occlusion: any static surface on the segment camera -> (point - margin)?
+        distance = np.sqrt(squared[index])
+        reach = distance - self.visibility_margin_m
+        test = reach > 0.0
+        segments = rays[test] * (reach[test] / distance[test])[:, None]
+        blocked = self.geometry.raycaster_without(canonical).any_hit(origin, segments)
+        inside[index] = True
+        inside[index[test][blocked]] = False
         return inside
 
     def region_test(self, T_world_camera: NDArray[np.float64]) -> RegionTest:
