@@ -1,0 +1,219 @@
+"""Configuration of the SLiM location belief: frozen dataclasses with their defaults and checks.
+
+Every number of the model lives here, with its unit and the reason for its default. The
+documentation ``docs/belief.md`` lists the same values; change both together.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from slim_fg.relation_graph.predicates import PredicateConfig
+
+InitMode = Literal["unknown", "known", "static"]
+INIT_MODES: tuple[str, ...] = ("unknown", "known", "static")
+ResamplerName = Literal["systematic", "stratified", "multinomial"]
+RESAMPLERS: tuple[str, ...] = ("systematic", "stratified", "multinomial")
+ContextMode = Literal["full", "representative"]
+CONTEXT_MODES: tuple[str, ...] = ("full", "representative")
+
+
+def _check_sigma(owner: str, name: str, value: tuple[float, float, float]) -> None:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise ValueError(f"{owner}.{name} must be 3 finite numbers >= 0 (x, y, z) [m], got {value!r}")
+
+
+def _check_number(owner: str, name: str, value: float, low: float, high: float, *, open_low: bool = False) -> None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and np.isfinite(value)
+    ok = ok and (value > low if open_low else value >= low) and value <= high
+    if not ok:
+        bracket = "(" if open_low else "["
+        raise ValueError(f"{owner}.{name} must be a number in {bracket}{low}, {high}], got {value!r}")
+
+
+@dataclass(frozen=True)
+class PredictionConfig:
+    """Prediction potential phi_p: a zero-mean Gaussian step per update, per axis.
+
+    The paper writes ``phi_p = exp(-d^T Sigma^-1 d)``; we parametrise the step directly by its
+    standard deviation per axis (``d ~ N(0, diag(sigma^2))``, i.e. the paper's Sigma = 2 sigma^2).
+
+    Parameters
+    ----------
+    furniture_sigma_m : (3,) step std [m] for classes with ``movable = False`` (tables, sofas):
+        they rarely move, 2 cm in x/y and 5 mm in z keep the cloud from collapsing.
+    movable_sigma_m : (3,) step std [m] for ``movable = True`` classes (cups, laptops): 10 cm
+        in x/y, 2 cm in z (objects stay at their support height; the On tolerance is 5 cm).
+    """
+
+    furniture_sigma_m: tuple[float, float, float] = (0.02, 0.02, 0.005)
+    movable_sigma_m: tuple[float, float, float] = (0.10, 0.10, 0.02)
+
+    def __post_init__(self) -> None:
+        _check_sigma("PredictionConfig", "furniture_sigma_m", self.furniture_sigma_m)
+        _check_sigma("PredictionConfig", "movable_sigma_m", self.movable_sigma_m)
+
+
+@dataclass(frozen=True)
+class MeasurementConfig:
+    """Measurement potential phi_m (paper eq. 2) with a Gaussian detection neighbourhood.
+
+    For object i of class c, with ``in_E(x)`` the effective region test of the view and
+    ``D`` the detections of class c, the potential of a particle at ``x`` is
+
+    * no detection of c: ``P_FN`` if ``x`` in E, ``P_TN`` otherwise;
+    * detections of c: ``m(x) P_TP + (1 - m(x)) P_FP q(x)`` with the match
+      ``m(x) = max_d exp(-|x - p_d|^2 / (2 s_i^2))`` and ``q(x) = P_FN / P_TN`` in E, 1 outside
+      (an unmatched particle in E means the detection is a false positive *and* the object was
+      missed there).
+
+    ``s_i = detection_sigma_m + detection_size_factor * max(size_i)`` [m].
+
+    Parameters
+    ----------
+    p_tp, p_fp, p_tn, p_fn : probabilities in [0, 1] of true/false positive/negative detection.
+        Defaults 0.9 / 0.1 / 0.9 / 0.1 (a good detector inside its effective range).
+    detection_sigma_m : base std [m] of the detected centre's error (depth noise). Default 0.15.
+    detection_size_factor : extra std per metre of the object's largest side. Default 0.25.
+    """
+
+    p_tp: float = 0.9
+    p_fp: float = 0.1
+    p_tn: float = 0.9
+    p_fn: float = 0.1
+    detection_sigma_m: float = 0.15
+    detection_size_factor: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("p_tp", "p_fp", "p_tn", "p_fn"):
+            _check_number("MeasurementConfig", name, getattr(self, name), 0.0, 1.0)
+        _check_number("MeasurementConfig", "detection_sigma_m", self.detection_sigma_m, 0.0, 1e3, open_low=True)
+        _check_number("MeasurementConfig", "detection_size_factor", self.detection_size_factor, 0.0, 1e3)
+
+
+@dataclass(frozen=True)
+class ContextConfig:
+    """Context potential phi_c (paper eq. 3) and the neighbourhood Gamma(i).
+
+    Parameters
+    ----------
+    neighbour_threshold : j is in Gamma(i) when ``1 - B(R_ij = Disjoint) > neighbour_threshold``
+        (paper: 0.2).
+    proximity_base_m, proximity_size_factor : the Proximity Gaussian has per-axis std
+        ``proximity_base_m + proximity_size_factor * (size_i + size_j) / 2`` [m]; defaults 0.25 m
+        and 0.5 (a cup near a 1.2 m table: 0.57 m along the table's length).
+    disjoint_floor : phi_Disjoint = max(1 - sum of the other phi_r, disjoint_floor). Default 1e-3.
+    pair_floor : the summed potential of one neighbour pair is clipped below at this value, so
+        that 0/1 predicates never annihilate a belief (a particle that satisfies no likely
+        relation is a thousand times less likely, not impossible). Default 1e-3.
+    mode : ``"full"`` sums over all M of j's particles (O(n K M^2)); ``"representative"`` over
+        ``n_representatives`` particles systematically resampled from j's belief, each carrying
+        1/C of its mass (O(n K M C)).
+    n_representatives : C of the representative mode. Default 16.
+    max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^16: the arrays of
+        one batch stay in the CPU cache).
+    predicates : thresholds of the shared geometric predicates (On tolerance, ...).
+    """
+
+    neighbour_threshold: float = 0.2
+    proximity_base_m: float = 0.25
+    proximity_size_factor: float = 0.5
+    disjoint_floor: float = 1e-3
+    pair_floor: float = 1e-3
+    mode: ContextMode = "full"
+    n_representatives: int = 16
+    max_pairs_per_chunk: int = 2**16
+    predicates: PredicateConfig = field(default_factory=PredicateConfig)
+
+    def __post_init__(self) -> None:
+        _check_number("ContextConfig", "neighbour_threshold", self.neighbour_threshold, 0.0, 1.0)
+        _check_number("ContextConfig", "proximity_base_m", self.proximity_base_m, 0.0, 1e3, open_low=True)
+        _check_number("ContextConfig", "proximity_size_factor", self.proximity_size_factor, 0.0, 1e3)
+        _check_number("ContextConfig", "disjoint_floor", self.disjoint_floor, 0.0, 1.0)
+        _check_number("ContextConfig", "pair_floor", self.pair_floor, 0.0, 1.0)
+        if self.mode not in CONTEXT_MODES:
+            raise ValueError(f"ContextConfig.mode must be one of {CONTEXT_MODES}, got {self.mode!r}")
+        if not isinstance(self.n_representatives, int) or self.n_representatives < 1:
+            raise ValueError(f"ContextConfig.n_representatives must be an int >= 1, got {self.n_representatives!r}")
+        if not isinstance(self.max_pairs_per_chunk, int) or self.max_pairs_per_chunk < 1:
+            raise ValueError(f"ContextConfig.max_pairs_per_chunk must be an int >= 1, got {self.max_pairs_per_chunk!r}")
+
+
+@dataclass(frozen=True)
+class ReinvigorationConfig:
+    """How many particles are re-drawn each update, against particle decay.
+
+    Each update, for every non-static object, ``round(fraction * M)`` particles (chosen at random
+    among the resampled ones) are re-drawn: ``round(uniform_share * that)`` uniformly in free
+    space (when a free-space sampler is given), the rest from the relational sources — rooms with
+    weight B(R_i,room = In) and neighbours j with weight 1 - B(R_ij = Disjoint), the relation r
+    drawn by B(R_ij = r) and the position placed so that the predicate of r holds against a
+    particle of j. When the view has detections of the object's class, another
+    ``round(detection_fraction * M)`` particles are drawn around them (the measurement's
+    Gaussian). If every weight of an object vanishes, all M particles are re-drawn this way.
+
+    Parameters
+    ----------
+    fraction : share of M re-drawn from rooms, neighbours and free space. Default 0.1.
+    uniform_share : share of those drawn uniformly in free space. Default 0.2 (2 % of M).
+    detection_fraction : share of M drawn around the class's detections. Default 0.1.
+    """
+
+    fraction: float = 0.1
+    uniform_share: float = 0.2
+    detection_fraction: float = 0.1
+
+    def __post_init__(self) -> None:
+        _check_number("ReinvigorationConfig", "fraction", self.fraction, 0.0, 1.0)
+        _check_number("ReinvigorationConfig", "uniform_share", self.uniform_share, 0.0, 1.0)
+        _check_number("ReinvigorationConfig", "detection_fraction", self.detection_fraction, 0.0, 1.0)
+        if self.fraction + self.detection_fraction > 1.0:
+            raise ValueError(
+                "ReinvigorationConfig.fraction + detection_fraction must be <= 1, got "
+                f"{self.fraction} + {self.detection_fraction}"
+            )
+
+
+@dataclass(frozen=True)
+class InitConfig:
+    """Initial beliefs of the three benchmark modes.
+
+    Parameters
+    ----------
+    n_particles : M particles per object (paper: 100).
+    known_sigma_m : (3,) std [m] of the Gaussian around the prior in mode ``"known"``.
+        Default (0.3, 0.3, 0.05): a metre-scale map error in x/y, objects keep their height.
+    """
+
+    n_particles: int = 100
+    known_sigma_m: tuple[float, float, float] = (0.3, 0.3, 0.05)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n_particles, int) or self.n_particles < 1:
+            raise ValueError(f"InitConfig.n_particles must be an int >= 1, got {self.n_particles!r}")
+        _check_sigma("InitConfig", "known_sigma_m", self.known_sigma_m)
+
+
+@dataclass(frozen=True)
+class ParticleFilterConfig:
+    """All settings of one update of Algorithm 1.
+
+    Parameters
+    ----------
+    prediction, measurement, context, reinvigoration : the sub-models (see their classes).
+    resampler : ``"systematic"`` (default), ``"stratified"`` or ``"multinomial"``.
+    """
+
+    prediction: PredictionConfig = field(default_factory=PredictionConfig)
+    measurement: MeasurementConfig = field(default_factory=MeasurementConfig)
+    context: ContextConfig = field(default_factory=ContextConfig)
+    reinvigoration: ReinvigorationConfig = field(default_factory=ReinvigorationConfig)
+    resampler: ResamplerName = "systematic"
+
+    def __post_init__(self) -> None:
+        if self.resampler not in RESAMPLERS:
+            raise ValueError(f"ParticleFilterConfig.resampler must be one of {RESAMPLERS}, got {self.resampler!r}")

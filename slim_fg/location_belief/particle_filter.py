@@ -1,0 +1,562 @@
+"""Algorithm 1 of SLiM: one particle-filter update of every object's location belief at once.
+
+Input: the beliefs at t-1 (name -> :class:`ObjectParticles`), the view's
+:class:`~slim_fg.observation.Observation` (camera pose, detections, region test E), the relation
+marginals B(R_ij) (anything with ``belief(subject, obj) -> (6,)``), the rooms and free space.
+Output: the beliefs at t (a :class:`BeliefUpdate` with diagnostics, or the dict alone from
+:func:`update_beliefs`).
+
+For every object i that is not static:
+
+1. resample M particles from o^i_{t-1} by weight (systematic by default);
+2. predict: add the Gaussian step of phi_p (per class: furniture small, movable larger);
+3. reinvigorate: overwrite a documented share of the particles with draws from rooms,
+   related objects, the class's detections and free space (:mod:`.reinvigoration`);
+4. weight: ``log alpha = log phi_m + sum_{j in Gamma(i)} log phi_c(o^i_t, o^j_{t-1})`` with j's
+   *previous* weighted particles (so the update of each object does not depend on the order in
+   which the others are processed), Gamma(i) = {j : 1 - B(R_ij = Disjoint) > 0.2}, rooms as
+   fixed regions; normalise with ``logsumexp``;
+5. if every weight vanished: re-draw all M particles from the reinvigoration sources and weight
+   them again; if they vanish too, keep them with uniform weights (never NaN).
+
+All particles of all objects are processed in stacked arrays; the pairwise context terms of all
+edges are (E, M, L) arrays (L = M, or C representatives). Python loops run over objects, classes,
+rooms and edge chunks only. Each object draws from its own generator, keyed by its name and one
+draw from ``rng``, so a permutation of the input permutes the output.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.special import logsumexp
+
+from slim_fg.location_belief.config import ParticleFilterConfig
+from slim_fg.location_belief.particles import (
+    FreeSpaceSampler,
+    ObjectParticles,
+    RoomRegion,
+    free_space_sampler,
+    prediction_sigma,
+)
+from slim_fg.location_belief.potentials import (
+    context_potential,
+    detection_sigma,
+    log_measurement_potential,
+    log_room_potential,
+    predict_positions,
+)
+from slim_fg.location_belief.reinvigoration import NeighbourSource, RoomSource, draw_reinvigoration
+from slim_fg.location_belief.resampling import resample, systematic_resample
+from slim_fg.observation import Detection, Observation, RegionTest
+from slim_fg.relation_graph.relations import N_RELATIONS, Relation, invert_distribution
+
+__all__ = [
+    "BeliefEnvironment",
+    "BeliefUpdate",
+    "DictRelationBeliefs",
+    "LocationBelief",
+    "RelationBeliefs",
+    "filter_step",
+    "neighbourhoods",
+    "update_beliefs",
+]
+
+#: The default settings (a module-level singleton: configs are frozen).
+DEFAULT_FILTER_CONFIG = ParticleFilterConfig()
+
+_RNG_PURPOSE_UPDATE = 0
+_RNG_PURPOSE_REPRESENTATIVES = 1
+
+
+class RelationBeliefs(Protocol):
+    """The relation marginals as the filter uses them (``RelationMarginals`` fits).
+
+    ``belief(subject, obj)`` returns B(R_subject,obj) (6,) in RELATIONS order. If the object also
+    has ``entities`` (names), only pairs of listed entities are queried.
+    """
+
+    def belief(self, subject: str, obj: str) -> NDArray[np.float64]: ...
+
+
+class DictRelationBeliefs:
+    """Relation marginals given by hand: ``{(subject, obj): B(R_subject,obj)}``.
+
+    The reverse pair is the inverse distribution (:func:`invert_distribution`); a pair given
+    neither way is Disjoint with probability 1. Useful for tests, demos and hand-made scenes.
+
+    Parameters
+    ----------
+    table : mapping (subject, obj) -> (6,) distribution in RELATIONS order, or a mapping
+        (subject, obj) -> relation label -> probability (missing labels are 0).
+    entities : the entity names (default: every name in ``table``).
+    """
+
+    def __init__(self, table: Mapping[tuple[str, str], Any], entities: Sequence[str] | None = None) -> None:
+        from slim_fg.relation_graph.relations import RELATIONS, parse_relation
+
+        self._table: dict[tuple[str, str], NDArray[np.float64]] = {}
+        for (subject, obj), value in table.items():
+            if isinstance(value, Mapping):
+                b = np.zeros(len(RELATIONS))
+                for label, p in value.items():
+                    b[parse_relation(label)] = float(p)
+            else:
+                b = np.asarray(value, dtype=np.float64).reshape(-1)
+            if b.shape != (N_RELATIONS,) or np.any(b < 0) or not np.isclose(b.sum(), 1.0, atol=1e-6):
+                raise ValueError(f"table[{(subject, obj)!r}] must be a distribution over {RELATIONS}, got {value!r}")
+            if (obj, subject) in self._table:
+                raise ValueError(f"pair {(subject, obj)!r} is given both ways; give one, its inverse is implied")
+            self._table[(subject, obj)] = b / b.sum()
+        names = {n for pair in self._table for n in pair}
+        self.entities: tuple[str, ...] = tuple(sorted(names)) if entities is None else tuple(entities)
+
+    def belief(self, subject: str, obj: str) -> NDArray[np.float64]:
+        """B(R_subject,obj) (6,) in RELATIONS order."""
+        if (subject, obj) in self._table:
+            return self._table[(subject, obj)].copy()
+        if (obj, subject) in self._table:
+            return np.asarray(invert_distribution(self._table[(obj, subject)]), dtype=np.float64)
+        disjoint = np.zeros(N_RELATIONS)
+        disjoint[Relation.DISJOINT] = 1.0
+        return disjoint
+
+
+@dataclass(frozen=True)
+class BeliefEnvironment:
+    """What the filter knows of the map: rooms (fixed regions) and free space.
+
+    Attributes
+    ----------
+    rooms : the rooms, as fixed regions in the context potential and reinvigoration sources.
+    free_space : sampler ``(n, rng) -> (n, 3)`` or (F, 3) free points [m]; None disables the
+        uniform share of reinvigoration.
+    """
+
+    rooms: tuple[RoomRegion, ...] = ()
+    free_space: FreeSpaceSampler | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rooms", tuple(self.rooms))
+        names = [r.name for r in self.rooms]
+        if len(set(names)) != len(names):
+            raise ValueError(f"room names must be unique, got {names}")
+        object.__setattr__(self, "free_space", free_space_sampler(self.free_space))
+
+
+@dataclass(frozen=True)
+class BeliefUpdate:
+    """Result of one update.
+
+    Attributes
+    ----------
+    beliefs : name -> belief at t, in the input order.
+    neighbours : name -> Gamma(i) (object and room names, sorted), for updated objects.
+    effective_sample_size : name -> ESS of the new weights (static objects: M).
+    reset : names whose weights all vanished and whose particles were all re-drawn.
+    n_edges : number of object-object context edges evaluated.
+    """
+
+    beliefs: dict[str, ObjectParticles]
+    neighbours: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    effective_sample_size: dict[str, float] = field(default_factory=dict)
+    reset: tuple[str, ...] = ()
+    n_edges: int = 0
+
+
+def _keyed_rng(base_seed: int, name: str, purpose: int) -> np.random.Generator:
+    """A generator determined by the update's seed, the entity name and a purpose code."""
+    words = np.frombuffer(hashlib.sha256(name.encode("utf-8")).digest()[:16], dtype=np.uint32)
+    seq = np.random.SeedSequence(entropy=base_seed, spawn_key=(purpose, *(int(w) for w in words)))
+    return np.random.default_rng(seq)
+
+
+def _entity_names(marginals: Any) -> set[str] | None:
+    entities = getattr(marginals, "entities", None)
+    if entities is None:
+        return None
+    return {e if isinstance(e, str) else str(getattr(e, "name", e)) for e in entities}
+
+
+def neighbourhoods(
+    names: Sequence[str],
+    room_names: Sequence[str],
+    marginals: RelationBeliefs | None,
+    threshold: float,
+    subjects: Sequence[str] | None = None,
+) -> dict[str, list[tuple[str, NDArray[np.float64]]]]:
+    """Gamma(i) for each subject: the (name, B(R_ij)) with ``1 - B(R_ij = Disjoint) > threshold``.
+
+    Parameters
+    ----------
+    names : object names; room_names : room names (rooms are never subjects).
+    marginals : the relation marginals, or None (no context).
+    threshold : the paper's 0.2.
+    subjects : the objects to compute Gamma for (default all of ``names``).
+
+    Returns
+    -------
+    dict subject -> list of (neighbour name, (6,) belief), neighbours sorted by name.
+
+    Raises
+    ------
+    ValueError
+        If a belief is not a distribution over the 6 relations.
+    """
+    subjects = list(names) if subjects is None else list(subjects)
+    result: dict[str, list[tuple[str, NDArray[np.float64]]]] = {s: [] for s in subjects}
+    if marginals is None:
+        return result
+    known = _entity_names(marginals)
+    candidates = sorted(set(names) | set(room_names))
+    pairs = [
+        (subject, other)
+        for subject in subjects
+        if known is None or subject in known
+        for other in candidates
+        if other != subject and (known is None or other in known)
+    ]
+    if not pairs:
+        return result
+    raw = [np.asarray(marginals.belief(a, b), dtype=np.float64).reshape(-1) for a, b in pairs]
+    bad = [k for k, b in enumerate(raw) if b.shape != (N_RELATIONS,)]
+    if not bad:
+        table = np.stack(raw)
+        sums = table.sum(axis=1)
+        bad = list(np.flatnonzero(~(np.abs(sums - 1.0) <= 1e-6) | np.any(table < 0, axis=1)))
+    if bad:
+        a, b = pairs[bad[0]]
+        raise ValueError(
+            f"marginals.belief({a!r}, {b!r}) must be a distribution over 6 relations, got {raw[bad[0]]!r}"
+        )
+    keep = 1.0 - table[:, Relation.DISJOINT] > threshold
+    for (subject, other), b, k in zip(pairs, table, keep, strict=True):
+        if k:
+            result[subject].append((other, b))
+    return result
+
+
+def _detections_by_class(observation: Observation | None) -> dict[str, NDArray[np.float64]]:
+    if observation is None:
+        return {}
+    grouped: dict[str, list[NDArray[np.float64]]] = {}
+    for det in observation.detections:
+        if not isinstance(det, Detection):
+            raise TypeError(f"Observation.detections must hold Detection objects, got {type(det).__name__}")
+        grouped.setdefault(det.class_name, []).append(det.position_m)
+    return {c: np.vstack(p) for c, p in grouped.items()}
+
+
+def _check_beliefs(beliefs: Mapping[str, ObjectParticles]) -> int:
+    if not beliefs:
+        raise ValueError("beliefs is empty; initialise them with initialize_beliefs(...)")
+    sizes = set()
+    for key, b in beliefs.items():
+        if not isinstance(b, ObjectParticles):
+            raise TypeError(f"beliefs[{key!r}] must be ObjectParticles, got {type(b).__name__}")
+        if key != b.name:
+            raise ValueError(f"beliefs key {key!r} differs from the belief's name {b.name!r}")
+        sizes.add(b.n_particles)
+    if len(sizes) != 1:
+        raise ValueError(f"all beliefs must have the same number of particles M, got {sorted(sizes)}")
+    return sizes.pop()
+
+
+class _Weigher:
+    """Computes log phi_m + sum log phi_c for stacked particles of a subset of objects."""
+
+    def __init__(
+        self,
+        beliefs: Mapping[str, ObjectParticles],
+        observation: Observation | None,
+        detections: dict[str, NDArray[np.float64]],
+        gamma: dict[str, list[tuple[str, NDArray[np.float64]]]],
+        rooms: dict[str, RoomRegion],
+        neighbour_particles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+        config: ParticleFilterConfig,
+    ) -> None:
+        self.beliefs = beliefs
+        self.region: RegionTest | None = None if observation is None else observation.in_region
+        self.detections = detections
+        self.gamma = gamma
+        self.rooms = rooms
+        self.neighbour_particles = neighbour_particles
+        self.config = config
+        self.n_edges = 0
+
+    def __call__(self, subjects: Sequence[str], positions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(S, M) log weights (unnormalised) for subjects' particles ``positions`` (S, M, 3)."""
+        n_s, m = positions.shape[:2]
+        logw = np.zeros((n_s, m))
+        mcfg = self.config.measurement
+        # Measurement: one region test per class over all particles of that class.
+        by_class: dict[str, list[int]] = {}
+        for row, name in enumerate(subjects):
+            by_class.setdefault(self.beliefs[name].class_name, []).append(row)
+        for class_name, rows in by_class.items():
+            pts = positions[rows].reshape(-1, 3)
+            inside: NDArray[np.bool_] | None = None
+            if self.region is not None:
+                flags = np.asarray(self.region(pts, class_name), dtype=bool).reshape(-1)
+                if flags.shape != (pts.shape[0],):
+                    raise ValueError(f"Observation.in_region returned shape {flags.shape} for {pts.shape[0]} points")
+                inside = flags.reshape(len(rows), m)
+            det = self.detections.get(class_name, np.empty((0, 3)))
+            for k, row in enumerate(rows):  # objects of one class: sizes may differ
+                sigma = detection_sigma(self.beliefs[subjects[row]].spec.size_m, mcfg)
+                logw[row] += log_measurement_potential(
+                    positions[row], None if inside is None else inside[k], det, sigma, mcfg
+                )
+        # Context against objects: all edges stacked.
+        rows_e, x_j, w_j, s_i, s_j, b_e = [], [], [], [], [], []
+        room_edges: list[tuple[int, str, NDArray[np.float64]]] = []
+        for row, name in enumerate(subjects):
+            for other, b in self.gamma.get(name, []):
+                if other in self.rooms:
+                    room_edges.append((row, other, b))
+                    continue
+                pos_j, wts_j = self.neighbour_particles[other]
+                rows_e.append(row)
+                x_j.append(pos_j)
+                w_j.append(wts_j)
+                s_i.append(self.beliefs[name].spec.size_m)
+                s_j.append(self.beliefs[other].spec.size_m)
+                b_e.append(b)
+        ccfg = self.config.context
+        if rows_e:
+            rows_arr = np.asarray(rows_e, dtype=np.intp)
+            phi = context_potential(
+                positions[rows_arr], np.stack(s_i), np.stack(x_j), np.stack(w_j), np.stack(s_j), np.stack(b_e), ccfg
+            )
+            with np.errstate(divide="ignore"):
+                np.add.at(logw, rows_arr, np.log(phi))
+            self.n_edges += len(rows_e)
+        # Context against rooms: one membership test per room over all particles.
+        if room_edges:
+            flat = positions.reshape(-1, 3)
+            inside_room = {
+                r: self.rooms[r].contains(flat).reshape(n_s, m) for r in sorted({e[1] for e in room_edges})
+            }
+            with np.errstate(divide="ignore"):
+                for row, room_name, b in room_edges:  # a loop over edges to rooms (few)
+                    logw[row] += log_room_potential(inside_room[room_name][row], b, ccfg)
+        return logw
+
+
+def filter_step(
+    beliefs: Mapping[str, ObjectParticles],
+    observation: Observation | None,
+    marginals: RelationBeliefs | None,
+    *,
+    environment: BeliefEnvironment = BeliefEnvironment(),
+    config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
+    rng: np.random.Generator,
+) -> BeliefUpdate:
+    """One update of Algorithm 1 over all objects, with diagnostics.
+
+    Parameters
+    ----------
+    beliefs : name -> belief at t-1 (all with the same M).
+    observation : the view (camera pose, detections, region test E); None for a prediction-only
+        step with context (no measurement).
+    marginals : relation marginals (``belief(subject, obj) -> (6,)``); None disables context.
+    environment : rooms and free space.
+    config : the model's settings.
+    rng : one draw seeds the per-object generators.
+
+    Returns
+    -------
+    BeliefUpdate
+    """
+    m = _check_beliefs(beliefs)
+    names = list(beliefs)
+    rooms = {r.name: r for r in environment.rooms}
+    clash = sorted(set(rooms) & set(names))
+    if clash:
+        raise ValueError(f"names used both by an object and a room: {clash}")
+    base_seed = int(rng.integers(0, 2**63 - 1))
+    active = [n for n in names if not beliefs[n].static]
+    ccfg, rcfg = config.context, config.reinvigoration
+    gamma = neighbourhoods(names, sorted(rooms), marginals, ccfg.neighbour_threshold, subjects=active)
+    detections = _detections_by_class(observation)
+
+    # j's t-1 particles as the context sees them: all M (full) or C representatives.
+    weights = {n: beliefs[n].weights for n in names}
+    needed = sorted({j for nbs in gamma.values() for j, _ in nbs if j not in rooms})
+    neighbour_particles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
+    for j in needed:
+        bj = beliefs[j]
+        if ccfg.mode == "full":
+            neighbour_particles[j] = (bj.positions, weights[j])
+        else:
+            c = ccfg.n_representatives
+            idx = systematic_resample(weights[j], rng=_keyed_rng(base_seed, j, _RNG_PURPOSE_REPRESENTATIVES), n=c)
+            neighbour_particles[j] = (bj.positions[idx], np.full(c, 1.0 / c))
+
+    def sources(name: str) -> tuple[list[RoomSource], list[NeighbourSource]]:
+        room_src, nb_src = [], []
+        for other, b in gamma.get(name, []):
+            if other in rooms:
+                room_src.append(RoomSource(rooms[other], float(b[Relation.IN])))
+            else:
+                ob = beliefs[other]
+                nb_src.append(NeighbourSource(ob.positions, weights[other], ob.spec.size_m, b))
+        return room_src, nb_src
+
+    # Steps 1-3 per object (own generator): resample, predict, reinvigorate.
+    rngs = {n: _keyed_rng(base_seed, n, _RNG_PURPOSE_UPDATE) for n in active}
+    n_re = round(rcfg.fraction * m)
+    n_uniform = round(rcfg.uniform_share * n_re)
+    predicted = np.empty((len(active), m, 3))
+    for row, name in enumerate(active):  # a loop over objects; each step is vectorised over M
+        b, g = beliefs[name], rngs[name]
+        idx = resample(weights[name], config.resampler, rng=g)
+        x = predict_positions(b.positions[idx], prediction_sigma(b.spec, config.prediction), rng=g)
+        det = detections.get(b.class_name, np.empty((0, 3)))
+        room_src, nb_src = sources(name)
+        fresh = draw_reinvigoration(
+            n_re - n_uniform,
+            n_uniform,
+            round(rcfg.detection_fraction * m) if det.shape[0] else 0,
+            size_i=b.spec.size_m,
+            rooms=room_src,
+            neighbours=nb_src,
+            free_space=environment.free_space,
+            detected_positions=det,
+            detection_sigma_m=detection_sigma(b.spec.size_m, config.measurement),
+            config=ccfg,
+            rng=g,
+        )
+        if fresh.shape[0]:
+            x[g.choice(m, size=fresh.shape[0], replace=False)] = fresh
+        predicted[row] = x
+
+    # Step 4: weights of all particles of all objects at once.
+    weigher = _Weigher(beliefs, observation, detections, gamma, rooms, neighbour_particles, config)
+    logw = weigher(active, predicted) if active else np.zeros((0, m))
+    totals = logsumexp(logw, axis=1) if active else np.zeros(0)
+
+    # Step 5: objects whose weights all vanished are re-drawn from their sources.
+    reset = [active[r] for r in np.flatnonzero(~np.isfinite(totals))]
+    if reset:
+        share_det = rcfg.detection_fraction / max(rcfg.fraction + rcfg.detection_fraction, 1e-12)
+        rows = [active.index(n) for n in reset]
+        for row, name in zip(rows, reset, strict=True):
+            b, g = beliefs[name], rngs[name]
+            det = detections.get(b.class_name, np.empty((0, 3)))
+            n_det = round(share_det * m) if det.shape[0] else 0
+            n_unif = round(rcfg.uniform_share * (m - n_det))
+            room_src, nb_src = sources(name)
+            fresh = draw_reinvigoration(
+                m - n_det - n_unif,
+                n_unif,
+                n_det,
+                size_i=b.spec.size_m,
+                rooms=room_src,
+                neighbours=nb_src,
+                free_space=environment.free_space,
+                detected_positions=det,
+                detection_sigma_m=detection_sigma(b.spec.size_m, config.measurement),
+                config=ccfg,
+                rng=g,
+            )
+            predicted[row, : fresh.shape[0]] = fresh[:m]
+        logw[rows] = weigher(reset, predicted[rows])
+        totals[rows] = logsumexp(logw[rows], axis=1)
+        dead = ~np.isfinite(totals)
+        logw[dead] = 0.0  # every re-drawn particle impossible too: keep them, uniform weights
+        totals[dead] = np.log(m)
+
+    new: dict[str, ObjectParticles] = {}
+    ess: dict[str, float] = {}
+    rows_of = {n: r for r, n in enumerate(active)}
+    for name in names:
+        b = beliefs[name]
+        if b.static:
+            new[name] = b
+            ess[name] = b.effective_sample_size()
+            continue
+        r = rows_of[name]
+        new[name] = b.with_particles(predicted[r], logw[r] - totals[r])
+        ess[name] = new[name].effective_sample_size()
+    return BeliefUpdate(
+        beliefs=new,
+        neighbours={n: tuple(o for o, _ in gamma[n]) for n in active},
+        effective_sample_size=ess,
+        reset=tuple(reset),
+        n_edges=weigher.n_edges,
+    )
+
+
+def update_beliefs(
+    beliefs: Mapping[str, ObjectParticles],
+    observation: Observation | None,
+    marginals: RelationBeliefs | None,
+    *,
+    environment: BeliefEnvironment = BeliefEnvironment(),
+    config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
+    rng: np.random.Generator,
+) -> dict[str, ObjectParticles]:
+    """One update of Algorithm 1; returns the new beliefs (see :func:`filter_step`)."""
+    return filter_step(beliefs, observation, marginals, environment=environment, config=config, rng=rng).beliefs
+
+
+class LocationBelief:
+    """Class form of the filter: owns the beliefs, the marginals, the map and a generator.
+
+    ``LocationBelief(beliefs, marginals, environment=..., config=..., rng=...).update(obs)`` is
+    :func:`filter_step` with the stored state (the procedure and class forms agree exactly for
+    the same generator state).
+    """
+
+    def __init__(
+        self,
+        beliefs: Mapping[str, ObjectParticles],
+        marginals: RelationBeliefs | None,
+        *,
+        environment: BeliefEnvironment = BeliefEnvironment(),
+        config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
+        rng: np.random.Generator,
+    ) -> None:
+        _check_beliefs(beliefs)
+        self.beliefs: dict[str, ObjectParticles] = dict(beliefs)
+        self.marginals = marginals
+        self.environment = environment
+        self.config = config
+        self.rng = rng
+        self.last_update: BeliefUpdate | None = None
+
+    def update(self, observation: Observation | None) -> BeliefUpdate:
+        """Run one update with ``observation`` and keep the new beliefs."""
+        result = filter_step(
+            self.beliefs, observation, self.marginals, environment=self.environment, config=self.config, rng=self.rng
+        )
+        self.beliefs = result.beliefs
+        self.last_update = result
+        return result
+
+    def update_from(
+        self, camera_pose: ArrayLike, detections: Sequence[Detection], in_region: RegionTest | None
+    ) -> BeliefUpdate:
+        """``update(beliefs, robot_pose, detections)`` style: builds the Observation."""
+        return self.update(Observation(np.asarray(camera_pose, dtype=np.float64), tuple(detections), in_region))
+
+    def __getitem__(self, name: str) -> ObjectParticles:
+        try:
+            return self.beliefs[name]
+        except KeyError:
+            raise KeyError(f"no belief named {name!r}; known: {', '.join(self.beliefs)}") from None
+
+    def mean(self, name: str) -> NDArray[np.float64]:
+        return self[name].mean()
+
+    def covariance(self, name: str) -> NDArray[np.float64]:
+        return self[name].covariance()
+
+    def mass_in(self, name: str, region: Any) -> float:
+        return self[name].mass_in(region)

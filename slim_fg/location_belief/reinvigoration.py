@@ -1,0 +1,190 @@
+"""Reinvigoration against particle decay: fresh particles from rooms, neighbours, detections, free space.
+
+Input: an object's size, its relational sources (rooms with B(R_i,room = In), neighbours j with
+their particles and B(R_ij)), the view's detections of its class and a free-space sampler.
+Output: new particle positions (n, 3) [m] that the filter writes over randomly chosen resampled
+particles before weighting (they are then weighted like every other particle; no importance
+correction, as in the paper).
+
+Placement for a neighbour j, relation r drawn with probability proportional to B(R_ij = r) over
+In/On/Contain/Support/Proximity, anchor x_j drawn from j's particles by weight, h = half size:
+
+* In (i in j):        x = x_j + U(-h_j, h_j)
+* Contain (j in i):   x = x_j + U(-h_i, h_i)
+* On (i on j):        x_xy = x_j,xy + U(-h_j,xy, h_j,xy),  x_z = x_j,z + h_j,z + h_i,z
+* Support (j on i):   x_xy = x_j,xy + U(-h_i,xy, h_i,xy),  x_z = x_j,z - h_j,z - h_i,z
+* Proximity:          x = x_j + N(0, diag(sigma_ij^2)), the Proximity Gaussian of the context
+
+so that the predicate of r holds for the drawn position (In/Contain also need the sizes to fit,
+a property of the two classes).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.location_belief.config import ContextConfig
+from slim_fg.location_belief.particles import FreeSpaceSampler, RoomRegion
+from slim_fg.location_belief.potentials import proximity_sigma
+from slim_fg.relation_graph.relations import Relation
+
+__all__ = ["NeighbourSource", "RoomSource", "draw_reinvigoration", "place_by_relation"]
+
+_PLACEABLE = np.array([Relation.IN, Relation.ON, Relation.CONTAIN, Relation.SUPPORT, Relation.PROXIMITY])
+
+
+@dataclass(frozen=True)
+class NeighbourSource:
+    """A related object j as a source: its particles (L, 3) [m], weights (L,), size (3,), B(R_ij) (6,)."""
+
+    positions: NDArray[np.float64]
+    weights: NDArray[np.float64]
+    size_m: NDArray[np.float64]
+    belief: NDArray[np.float64]
+
+    @property
+    def strength(self) -> float:
+        """Source weight 1 - B(R_ij = Disjoint)."""
+        return float(1.0 - self.belief[Relation.DISJOINT])
+
+
+@dataclass(frozen=True)
+class RoomSource:
+    """A room as a source, with weight B(R_i,room = In)."""
+
+    room: RoomRegion
+    belief_in: float
+
+
+def place_by_relation(
+    relations: NDArray[np.intp],
+    anchors: NDArray[np.float64],
+    size_i: NDArray[np.float64],
+    size_j: NDArray[np.float64],
+    config: ContextConfig,
+    *,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    """Positions of i that satisfy relation ``relations[k]`` against j at ``anchors[k]``.
+
+    Parameters
+    ----------
+    relations : (n,) relation state indices (In, On, Contain, Support or Proximity).
+    anchors : (n, 3) positions of j [m].
+    size_i : (3,) full size of i [m].
+    size_j : (3,) or (n, 3) full size of j (per row when the anchors belong to several objects).
+    config : for the Proximity Gaussian's spread.
+    rng : generator.
+
+    Returns
+    -------
+    (n, 3) positions [m] (module docstring gives the placement rules).
+    """
+    n = relations.shape[0]
+    s_i = np.broadcast_to(np.asarray(size_i, dtype=np.float64), (n, 3))
+    s_j = np.broadcast_to(np.asarray(size_j, dtype=np.float64), (n, 3))
+    h_i, h_j = s_i / 2.0, s_j / 2.0
+    u = rng.uniform(-1.0, 1.0, size=(n, 3))
+    g = rng.normal(size=(n, 3))
+    rel = relations[:, None]
+    on, sup = rel == Relation.ON, rel == Relation.SUPPORT
+    xy = np.array([True, True, False])
+    z = ~xy
+    step = np.where(rel == Relation.IN, u * h_j, 0.0)
+    step += np.where(rel == Relation.CONTAIN, u * h_i, 0.0)
+    step += np.where(rel == Relation.PROXIMITY, g * proximity_sigma(s_i, s_j, config), 0.0)
+    step += np.where(on & xy, u * h_j, 0.0) + np.where(on & z, h_j + h_i, 0.0)
+    step += np.where(sup & xy, u * h_i, 0.0) - np.where(sup & z, h_j + h_i, 0.0)
+    result: NDArray[np.float64] = anchors + step
+    return result
+
+
+def _choose(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
+    """n indexes drawn with replacement by ``weights`` (normalised here)."""
+    cum = np.cumsum(weights)
+    idx: NDArray[np.intp] = np.searchsorted(cum, rng.random(n) * cum[-1], side="right").astype(np.intp)
+    return np.minimum(idx, weights.size - 1)
+
+
+def _draw_relational(
+    n: int,
+    size_i: NDArray[np.float64],
+    rooms: Sequence[RoomSource],
+    neighbours: Sequence[NeighbourSource],
+    config: ContextConfig,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    strengths = np.array([r.belief_in for r in rooms] + [nb.strength for nb in neighbours], dtype=np.float64)
+    if n == 0 or strengths.size == 0 or strengths.sum() <= 0:
+        return np.empty((0, 3))
+    counts = rng.multinomial(n, strengths / strengths.sum())
+    parts: list[NDArray[np.float64]] = []
+    for room, count in zip(rooms, counts[: len(rooms)], strict=True):  # a loop over sources
+        if count:
+            parts.append(room.room.sample(int(count), rng=rng))
+    rel_all, anchor_all, size_all = [], [], []
+    for nb, count in zip(neighbours, counts[len(rooms) :], strict=True):
+        if not count:
+            continue
+        rel_all.append(_PLACEABLE[_choose(nb.belief[_PLACEABLE], int(count), rng)])
+        anchor_all.append(nb.positions[_choose(nb.weights, int(count), rng)])
+        size_all.append(np.broadcast_to(nb.size_m, (int(count), 3)))
+    if rel_all:
+        parts.append(
+            place_by_relation(np.concatenate(rel_all), np.vstack(anchor_all), size_i, np.vstack(size_all), config, rng=rng)
+        )
+    return np.vstack(parts)
+
+
+def draw_reinvigoration(
+    n_relational: int,
+    n_uniform: int,
+    n_detection: int,
+    *,
+    size_i: NDArray[np.float64],
+    rooms: Sequence[RoomSource],
+    neighbours: Sequence[NeighbourSource],
+    free_space: FreeSpaceSampler | None,
+    detected_positions: NDArray[np.float64],
+    detection_sigma_m: float,
+    config: ContextConfig,
+    rng: np.random.Generator,
+) -> NDArray[np.float64]:
+    """Draw fresh particles for one object.
+
+    Parameters
+    ----------
+    n_relational : particles from rooms (by B(In)) and neighbours (by 1 - B(Disjoint)).
+    n_uniform : particles uniform in free space.
+    n_detection : particles around the detections of the object's class, N(p_d, sigma^2 I),
+        detection d chosen uniformly.
+    size_i : (3,) the object's full size [m].
+    rooms, neighbours : the relational sources.
+    free_space : the free-space sampler or None.
+    detected_positions : (D, 3) detected centres [m].
+    detection_sigma_m : std [m] around a detection.
+    config : context settings (Proximity spread).
+    rng : the object's generator.
+
+    Returns
+    -------
+    (k, 3) positions [m], k <= n_relational + n_uniform + n_detection. When a kind of source is
+    missing its share moves to the other kind (relational <-> uniform); detections are drawn only
+    when there are detections.
+    """
+    has_relational = any(r.belief_in > 0 for r in rooms) or any(nb.strength > 0 for nb in neighbours)
+    if not has_relational:
+        n_uniform, n_relational = n_uniform + n_relational, 0
+    if free_space is None:
+        n_relational, n_uniform = (n_relational + n_uniform, 0) if has_relational else (0, 0)
+    parts = [_draw_relational(n_relational, size_i, rooms, neighbours, config, rng)]
+    if n_uniform and free_space is not None:
+        parts.append(np.asarray(free_space(n_uniform, rng), dtype=np.float64).reshape(-1, 3))
+    if n_detection and detected_positions.shape[0]:
+        which = rng.integers(0, detected_positions.shape[0], size=n_detection)
+        parts.append(detected_positions[which] + rng.normal(size=(n_detection, 3)) * detection_sigma_m)
+    return np.vstack(parts)
