@@ -170,7 +170,7 @@ def render_scene(
                 ax.annotate(
                     f"{obj.class_name} {j}",
                     (c[0], c[1]),
-                    xytext=(5, 5),
+                    xytext=(6, 4 - 9 * (k % 3)),
                     textcoords="offset points",
                     fontsize=7,
                     color=colour,
