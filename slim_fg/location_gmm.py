@@ -77,6 +77,9 @@ class GMMConfig:
     bic_min_improvement : ``'bic'`` takes a larger k only if it lowers the best BIC by more than
         this (>= 0; 10 is Kass and Raftery's "very strong" evidence). It keeps resampled
         duplicates from splitting one cluster into two nearly identical components.
+    single_below_std_m : a cloud whose largest standard deviation (square root of the largest
+        eigenvalue of its sample covariance) is below this [m] is one Gaussian without a sweep:
+        components closer than that would give the same view poses (0 disables).
     prune_weight : ``'bayesian'`` drops components lighter than this (in [0, 1)).
     weight_concentration_prior : Dirichlet-process concentration for ``'bayesian'`` (> 0);
         small values favour few components.
@@ -91,6 +94,7 @@ class GMMConfig:
     tol: float = 1e-2
     bic_patience: int = 1
     bic_min_improvement: float = 10.0
+    single_below_std_m: float = 0.15
     prune_weight: float = 0.02
     weight_concentration_prior: float = 0.01
 
@@ -310,6 +314,11 @@ def fit_location_gmm(
     if k_max == 1:
         mean, cov = _single_gaussian(points, cfg.reg_covar)
         return _finish(mean, cov, np.ones(1), "single", {}, True)
+    if cfg.single_below_std_m > 0.0:
+        mean, cov = _single_gaussian(points, cfg.reg_covar)
+        spread = np.linalg.eigvalsh(cov[0] - cfg.reg_covar * np.eye(3))[-1]
+        if spread < cfg.single_below_std_m**2:
+            return _finish(mean, cov, np.ones(1), "single", {}, True)
 
     # Fits of 100 points gain nothing from threads; with OpenMP/BLAS pools on a busy machine
     # (other processes, pytest-xdist) they lose a lot: 770 ms instead of 30 ms per fit measured

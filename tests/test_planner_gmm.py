@@ -64,6 +64,16 @@ def test_two_clusters_by_log_weights(seed: int) -> None:
     np.testing.assert_allclose(gmm.means[:, :2], [[1.0, 1.0], [-3.0, 2.0]], atol=0.1)
 
 
+def test_tight_cloud_skips_the_sweep() -> None:
+    rng = np.random.default_rng(12)
+    points = rng.normal([2.0, -1.0, 0.9], 0.05, size=(100, 3))
+    gmm = fit_location_gmm(points, np.zeros(100), rng=rng)
+    assert gmm.n_components == 1 and gmm.criterion == "single" and not gmm.scores
+    swept = fit_location_gmm(points, np.zeros(100), GMMConfig(single_below_std_m=0.0), rng=rng)
+    assert swept.criterion == "bic" and swept.n_components == 1
+    np.testing.assert_allclose(swept.means, gmm.means, atol=1e-12)
+
+
 def test_single_cluster_gives_one_component_and_bic_scores() -> None:
     rng = np.random.default_rng(3)
     points = rng.normal([2.0, -1.0, 0.9], 0.2, size=(100, 3))
