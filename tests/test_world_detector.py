@@ -67,6 +67,23 @@ def test_bbox_of_a_cup_straight_ahead():
     assert_allclose(dets[0].position_m, [3.0, 5.0, 1.0])
 
 
+def test_min_box_area_option():
+    """A cup 2 m ahead covers 25.5 x 32.6 px (832 px^2): kept at a 500 px^2 threshold, dropped at 1000."""
+    from slim_fg.sim.detector import DetectorConfig
+
+    scene = make_scene(objects=[target("cup", "cup", [3.0, 5.0, 1.0], SMALL)], sensor=NO_NOISE)
+    geometry = WorldGeometry.from_scene(scene)
+    T = camera_pose(1.0, 5.0, 0.0, 1.0)
+    box = Detector(scene, geometry).image_boxes(T)[0]
+    area = (box[2] - box[0]) * (box[3] - box[1])
+    assert_allclose(area, 832.0, atol=1.0)
+    for threshold, expected in ((500.0, True), (1000.0, False)):
+        detector = Detector(scene, geometry, DetectorConfig(min_box_area_px=threshold))
+        assert detector.detectable(T).tolist() == [expected]
+    with pytest.raises(ValueError, match="min_box_area_px"):
+        DetectorConfig(min_box_area_px=-1.0)
+
+
 # --- visibility ---------------------------------------------------------------------------
 def test_visible_through_doorway_hidden_behind_wall():
     scene = doorway_scene(NO_NOISE)

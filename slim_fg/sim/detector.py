@@ -231,10 +231,26 @@ class PinholeCamera:
 
     def bbox_of_points(self, p_cam: NDArray[np.float64]) -> tuple[float, float, float, float]:
         """Image bounding box (u_min, v_min, u_max, v_max) of camera-frame points, clipped."""
-        uv = self.project_camera(p_cam)
-        u = np.clip(uv[:, 0], 0.0, self.width_px)
-        v = np.clip(uv[:, 1], 0.0, self.height_px)
-        return float(u.min()), float(v.min()), float(u.max()), float(v.max())
+        box = self.bboxes_of_point_sets(p_cam[None, :, :])[0]
+        return float(box[0]), float(box[1]), float(box[2]), float(box[3])
+
+    def bboxes_of_point_sets(self, p_cam: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Clipped image boxes of many point sets.
+
+        Parameters
+        ----------
+        p_cam : (k, c, 3) camera-frame points (e.g. the 8 corners of k boxes) [m]; points behind
+            the camera are clamped to 1 mm depth (their side of the box reaches the border).
+
+        Returns
+        -------
+        (k, 4) rows ``(u_min, v_min, u_max, v_max)`` [pixels], inside ``[0, W] x [0, H]``.
+        """
+        k, c, _ = p_cam.shape
+        uv = self.project_camera(p_cam.reshape(-1, 3)).reshape(k, c, 2)
+        u = np.clip(uv[..., 0], 0.0, self.width_px)
+        v = np.clip(uv[..., 1], 0.0, self.height_px)
+        return np.stack([u.min(axis=1), v.min(axis=1), u.max(axis=1), v.max(axis=1)], axis=1)
 
 
 # --- effective region -----------------------------------------------------------------------
@@ -343,15 +359,24 @@ class DetectorConfig:
     visibility_margin_m : margin of the occlusion tests [m].
     false_positive_candidates : points drawn per false positive when sampling E (rejection
         sampling); if none falls in E the false positive is dropped.
+    min_box_area_px : an object is detectable only if its clipped image bounding box covers at
+        least this many pixels (the paper's commented-out criterion "the 2D projected mask of the
+        object exceeds certain number of pixels", with the box as the mask). 0 (default) turns
+        the test off, so that E(centre) implies detectable.
     """
 
     visibility_margin_m: float = DEFAULT_VISIBILITY_MARGIN_M
     false_positive_candidates: int = 256
+    min_box_area_px: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.visibility_margin_m >= 0.0:
             raise ValueError(
                 f"DetectorConfig.visibility_margin_m must be >= 0, got {self.visibility_margin_m}"
+            )
+        if not float(self.min_box_area_px) >= 0.0:
+            raise ValueError(
+                f"DetectorConfig.min_box_area_px must be >= 0, got {self.min_box_area_px}"
             )
         if int(self.false_positive_candidates) < 1:
             raise ValueError(
@@ -468,8 +493,26 @@ class Detector:
         visible = self.geometry.raycaster.visible(
             origin, flat, margin_m=self.config.visibility_margin_m, own_box=own
         )
-        result[index] = np.any((in_view & visible).reshape(k, s), axis=1)
+        seen = np.any((in_view & visible).reshape(k, s), axis=1)
+        if self.config.min_box_area_px > 0.0:
+            boxes = self.image_boxes(T, index)
+            area = (boxes[:, 2] - boxes[:, 0]) * (boxes[:, 3] - boxes[:, 1])
+            seen &= area >= self.config.min_box_area_px
+        result[index] = seen
         return result
+
+    def image_boxes(
+        self, T_world_camera: NDArray[np.float64], index: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64]:
+        """(k, 4) clipped image boxes (u_min, v_min, u_max, v_max) [px] of objects ``index``.
+
+        The box of the 8 projected corners of each object's box (all objects if ``index`` is
+        None); meaningful for objects in front of the camera.
+        """
+        T = _check_pose(T_world_camera)
+        corners = self.corners if index is None else self.corners[index]
+        p_cam = (corners - T[:3, 3]) @ T[:3, :3]  # (k, 8, 3)
+        return self.camera.bboxes_of_point_sets(p_cam)
 
     # --- detections -------------------------------------------------------------------------
     def detect(
@@ -492,18 +535,22 @@ class Detector:
         noise = rng.normal(0.0, 1.0, size=(m, 3)) * self.sensor.position_noise_m
         fp_draw = rng.random(len(self.false_positive_classes)) < self.sensor.p_false_positive
         detected = np.flatnonzero(self.detectable(T) & keep)
-        detections: list[Detection] = []
-        R, t = T[:3, :3], T[:3, 3]
-        for k in detected:  # loop over the (few) detected objects to build result records
-            p_cam = (self.corners[k] - t) @ R
-            detections.append(
-                Detection(
-                    class_name=self.object_classes[k],
-                    position_m=self.centers[k] + noise[k],
-                    bbox_px=self.camera.bbox_of_points(p_cam),
-                    object_id=self.object_ids[k],
-                )
+        boxes = self.image_boxes(T, detected)
+        positions = self.centers[detected] + noise[detected]
+        detections: list[Detection] = [
+            Detection(
+                class_name=self.object_classes[k],
+                position_m=positions[row],
+                bbox_px=(
+                    float(boxes[row, 0]),
+                    float(boxes[row, 1]),
+                    float(boxes[row, 2]),
+                    float(boxes[row, 3]),
+                ),
+                object_id=self.object_ids[k],
             )
+            for row, k in enumerate(detected)  # result records of the (few) detected objects
+        ]
         for c in np.flatnonzero(fp_draw):  # loop over classes that fire a false positive
             spurious = self._false_positive(T, self.false_positive_classes[c], rng=rng)
             if spurious is not None:
