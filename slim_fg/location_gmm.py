@@ -130,7 +130,8 @@ class LocationGMM:
 
     Attributes
     ----------
-    means : (K, 3) component means x_n [m], world frame, sorted by decreasing weight.
+    means : (K, 3) component means x_n [m], world frame (:func:`fit_location_gmm` sorts the
+        components by decreasing weight).
     covariances : (K, 3, 3) component covariances Sigma_n [m^2], symmetric positive definite.
     weights : (K,) component weights omega_n, > 0, summing to 1.
     criterion : how K was chosen: ``'bic'``, ``'bayesian'`` or ``'single'`` (collapsed or tiny

@@ -350,6 +350,17 @@ def optimize_view_poses(
     params.setAbsoluteErrorTol(cfg.absolute_error_tol)
     key = 0
 
+    def clearance_error(
+        this: gtsam.CustomFactor,
+        values: gtsam.Values,
+        jacobians: list[NDArray[np.float64]] | None,
+    ) -> NDArray[np.float64]:
+        pose = values.atPose2(this.keys()[0])
+        r, J = clearance_residual(np.array([pose.x(), pose.y(), pose.theta()]), clearance, cfg)
+        if jacobians is not None:
+            jacobians[0] = J
+        return r
+
     # Candidates that already satisfy every constraint and look at their mean have all residuals
     # zero: the optimum. They skip the graph (0 iterations), which saves the Python callbacks.
     settled = _all_residuals_zero(candidates, clearance, sensor, cfg)
@@ -366,17 +377,6 @@ def optimize_view_poses(
             r, J = view_residual(
                 np.array([pose.x(), pose.y(), pose.theta()]), target, height, sensor, cfg
             )
-            if jacobians is not None:
-                jacobians[0] = J
-            return r
-
-        def clearance_error(
-            this: gtsam.CustomFactor,
-            values: gtsam.Values,
-            jacobians: list[NDArray[np.float64]] | None,
-        ) -> NDArray[np.float64]:
-            pose = values.atPose2(this.keys()[0])
-            r, J = clearance_residual(np.array([pose.x(), pose.y(), pose.theta()]), clearance, cfg)
             if jacobians is not None:
                 jacobians[0] = J
             return r
