@@ -66,15 +66,16 @@ def brute_force_marginals(
 
 
 def pgmpy_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
-    """Marginals by pgmpy ``VariableElimination`` (one ``joint=False`` query for all variables)."""
+    """Marginals by pgmpy ``VariableElimination`` (one query per variable)."""
     from pgmpy.inference import VariableElimination
 
     model = graph.to_pgmpy().to_markov_model()  # pgmpy's VE queries need a MarkovNetwork
     infer = VariableElimination(model)
-    facs = infer.query(list(graph.variable_names), joint=False, show_progress=False)
     out = []
-    for name in graph.variable_names:
-        vals = np.asarray(facs[name].values, dtype=np.float64).reshape(-1)
+    for name in graph.variable_names:  # one query per variable: pgmpy's joint=False query of
+        # all variables at once was 30x slower on the 5-entity SLiM graph
+        fac = infer.query([name], joint=True, show_progress=False)
+        vals = np.asarray(fac.values, dtype=np.float64).reshape(-1)
         out.append(vals / vals.sum())
     return out
 
