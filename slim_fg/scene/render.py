@@ -31,6 +31,7 @@ def render_scene(
     *,
     dpi: int = 120,
     show_labels: bool = True,
+    show_placements: bool = True,
     background_map: str | Path | None = None,
     title: str | None = None,
 ) -> Path:
@@ -42,9 +43,10 @@ def render_scene(
     out : output ``.png`` path.
     dpi : resolution [dots per inch]; the figure is about 10 inches on its long side.
     show_labels : write object ids and room names.
+    show_placements : draw every placement of each target (else only the current one).
     background_map : optional ROS map_server ``.yaml``; its image is drawn underneath (to check a
         scene against the map it was made from).
-    title : figure title (default: the scene name).
+    title : figure title (default: the scene name and source).
 
     Returns
     -------
@@ -54,14 +56,57 @@ def render_scene(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import FancyArrow, Polygon
 
-    lo, hi = scene.bounds_min, scene.bounds_max
-    extent = hi[:2] - lo[:2]
+    extent = scene.bounds_max[:2] - scene.bounds_min[:2]
     scale = 10.0 / max(extent)
     fig, ax = plt.subplots(
         figsize=(max(extent[0] * scale, 4.0) + 1.0, max(extent[1] * scale, 4.0) + 0.6)
     )
+    draw_scene(
+        ax,
+        scene,
+        show_labels=show_labels,
+        show_placements=show_placements,
+        background_map=background_map,
+    )
+    ax.set_title(title if title is not None else f"{scene.name}  ({scene.source})", fontsize=9)
+    fig.tight_layout()
+    target = Path(out)
+    try:
+        with atomic_write(target, "wb") as handle:
+            fig.savefig(handle, format="png", dpi=dpi)
+    finally:
+        plt.close(fig)
+    return target
+
+
+def draw_scene(
+    ax: Any,
+    scene: Scene,
+    *,
+    show_labels: bool = True,
+    show_placements: bool = True,
+    background_map: str | Path | None = None,
+) -> None:
+    """Draw ``scene`` from above onto matplotlib axes ``ax`` (for figures of other stages).
+
+    Sets equal aspect, limits (bounds plus a margin; room below for the scale bar) and axis
+    labels. Layers (zorder): background map 0, rooms 1, walls/obstacles 3, furniture 4-5, room
+    labels 6, targets 6-8, start pose 9, scale bar 10; draw beliefs or paths at zorder >= 11.
+
+    Parameters
+    ----------
+    ax : a matplotlib ``Axes``.
+    scene : the scene.
+    show_labels : write object ids, room names and target names.
+    show_placements : draw every placement of each target (else only the current one).
+    background_map : optional ROS map_server ``.yaml`` drawn underneath.
+    """
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import FancyArrow, Polygon
+
+    lo, hi = scene.bounds_min, scene.bounds_max
+    extent = hi[:2] - lo[:2]
     ax.set_aspect("equal")
     ax.set_xlim(lo[0] - 0.3, hi[0] + 0.3)
     ax.set_ylim(lo[1] - 0.6, hi[1] + 0.3)
@@ -148,6 +193,8 @@ def render_scene(
         centers = np.array([p.center[:2] for p in obj.placements])
         first = centers[obj.placement_index]
         for j, c in enumerate(centers):
+            if not show_placements and j != obj.placement_index:
+                continue
             ax.plot(
                 [first[0], c[0]],
                 [first[1], c[1]],
@@ -208,10 +255,3 @@ def render_scene(
     bx, by = lo[0], lo[1] - 0.35
     ax.plot([bx, bx + bar], [by, by], color="black", linewidth=3, solid_capstyle="butt", zorder=10)
     ax.text(bx + bar / 2, by + 0.07, f"{bar:g} m", ha="center", va="bottom", fontsize=8, zorder=10)
-    ax.set_title(title if title is not None else f"{scene.name}  ({scene.source})", fontsize=9)
-    fig.tight_layout()
-    target = Path(out)
-    with atomic_write(target, "wb") as handle:
-        fig.savefig(handle, format="png", dpi=dpi)
-    plt.close(fig)
-    return target
