@@ -59,3 +59,15 @@ def test_apartment_view_of_the_sofa_is_blocked_by_a_wall_from_the_bedroom(apartm
     in_range = np.linalg.norm(center - T_bed[:3, 3]) <= 5.0
     assert in_range
     assert not region(T_bed, center[None, :], "sofa")[0]
+
+
+@pytest.mark.parametrize("name", ["kitchen_living"])
+def test_other_bundled_scene_sanity(name):
+    from slim_fg.paths import maps_dir
+    from slim_fg.scene.scene_file import load_scene
+
+    path = maps_dir() / f"{name}.yaml"
+    if not path.exists():
+        pytest.skip(f"{path} not in this checkout")
+    report = world_sanity(load_scene(path))
+    assert report.problems() == []
