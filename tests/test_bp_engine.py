@@ -31,7 +31,7 @@ def _graph_path(n: int) -> Path:
 def random_tree_graph(
     rng: np.random.Generator, n_vars: int, cards: list[int], zeros: bool = False
 ) -> CompiledFactorGraph:
-    """A factor tree: factors of arity 2 or 3 attach new variables to one existing variable.
+    """A factor tree: factors of arity 2 to 4 attach new variables to one existing variable.
 
     Each new factor shares exactly one variable with the variables already placed, so the
     factor graph is a tree; unary factors are added on random variables.
@@ -40,7 +40,7 @@ def random_tree_graph(
     scopes: list[list[int]] = []
     nxt = 1
     while nxt < n_vars:
-        arity = int(rng.integers(2, 4)) if n_vars - nxt >= 2 else 2
+        arity = min(int(rng.integers(2, 5)), n_vars - nxt + 1)
         anchor = int(rng.choice(placed))
         new = list(range(nxt, nxt + arity - 1))
         nxt += arity - 1
@@ -169,3 +169,46 @@ def test_config_validation(kwargs: dict, match: str) -> None:
 def test_run_rejects_pgmpy_model() -> None:
     with pytest.raises(FactorGraphError, match="from_pgmpy"):
         run_loopy_bp(object())  # type: ignore[arg-type]
+
+
+def _loopy_mixed_graph(rng: np.random.Generator, card: int) -> CompiledFactorGraph:
+    """Loopy graph with shared arity-2 and arity-4 tables and per-factor arity-3 tables."""
+    n = 8
+    pair_sc = np.array([[i, (i + 1) % n] for i in range(n)])
+    quad_sc = np.array([[0, 2, 4, 6], [1, 3, 5, 7]])
+    tri_sc = np.array([[0, 3, 6], [1, 4, 7], [2, 5, 0]])
+    return CompiledFactorGraph.from_groups(
+        [f"v{i}" for i in range(n)], [card] * n,
+        [
+            (np.arange(n)[:, None], rng.gamma(2.0, size=(n, card))),
+            (pair_sc, rng.gamma(2.0, size=(card, card))),
+            (quad_sc, rng.gamma(2.0, size=(card,) * 4)),
+            (tri_sc, rng.gamma(2.0, size=(3, card, card, card))),
+        ],
+    )
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("log_domain", [False, True])
+def test_fast_path_equals_general_path(seed: int, log_domain: bool) -> None:
+    """The state-major fast path and the general block path are the same algorithm."""
+    from slim_fg.relation_graph import loopy_bp
+
+    graph = _loopy_mixed_graph(np.random.default_rng(seed), card=3)
+    cfg = BPConfig(schedule="parallel", damping=0.5, tol=1e-11, log_domain=log_domain)
+    fast = run_loopy_bp(graph, cfg)
+    eng = loopy_bp._Engine(graph, cfg)
+    beliefs, iters, _change, _hist = loopy_bp._run_generic(eng, cfg)
+    assert fast.converged and fast.iterations == iters
+    np.testing.assert_allclose(fast.stacked().reshape(-1), beliefs, atol=1e-10)
+    seq = run_loopy_bp(graph, BPConfig(schedule="sequential", damping=0.0, tol=1e-11))
+    assert seq.converged and seq.n_colours > 2
+
+
+def test_blas_threads_setting_does_not_change_results() -> None:
+    graph = _loopy_mixed_graph(np.random.default_rng(5), card=2)
+    a = run_loopy_bp(graph, BPConfig(blas_threads=1))
+    b = run_loopy_bp(graph, BPConfig(blas_threads=None))
+    np.testing.assert_allclose(a.stacked(), b.stacked(), atol=1e-13)
+    with pytest.raises(ValueError, match="blas_threads"):
+        BPConfig(blas_threads=0)
