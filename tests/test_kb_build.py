@@ -65,7 +65,10 @@ def test_default_kb_is_complete_and_inverse() -> None:
 
 
 def test_jobs_two_equals_jobs_one_and_determinism(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from slim_fg.knowledge_base import corpus as corpus_module
+
     monkeypatch.setattr(build_module, "CHUNK_RECORDS", 37)  # many chunks
+    monkeypatch.setattr(corpus_module, "TEXT_BLOCK_BYTES", 97)  # many text blocks
     corpora = [DATA / "coco_tiny.json", DATA / "sentences.txt", DATA / "queries.tsv", DATA / "conceptnet_tiny.tsv"]
     csv_spec = build_module.CorpusSpec(DATA / "coco_val2017_prompts.csv", text_column="prompt")
     one = build_knowledge_base([*corpora, csv_spec], jobs=1)

@@ -131,3 +131,23 @@ def test_unknown_format_and_misplaced_text_column(tmp_path: Path) -> None:
         open_corpus(DATA / "sentences.txt", format="xml")
     with pytest.raises(CorpusError, match="--text-column applies to CSV corpora only"):
         open_corpus(DATA / "sentences.txt", format="text", text_column="prompt")
+
+
+def test_small_blocks_keep_lines_and_line_numbers(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Text corpora are cut into byte blocks; a block edge must never split a line or shift
+    the line numbers of error messages."""
+    from slim_fg.knowledge_base import corpus as corpus_module
+
+    lines = [f"caption number {i} of a cup on a table" for i in range(200)]
+    path = tmp_path / "c.txt"
+    path.write_text("\n".join(lines))  # no final newline
+    expected = _records(path)
+    monkeypatch.setattr(corpus_module, "TEXT_BLOCK_BYTES", 50)
+    assert _records(path) == expected == lines
+    lines[150] = "\tno caption before the tab"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(CorpusError, match=r"c.txt:151: empty caption"):
+        _records(path)
+    reader = open_corpus(path, skip_bad_lines=True)
+    assert len(list(reader.records())) == 199
+    assert (reader.stats.lines_read, reader.stats.lines_skipped) == (200, 1)
