@@ -282,13 +282,20 @@ class EffectiveRegion:
         self.camera = PinholeCamera.from_sensor(self.sensor)
         self._bounds_min = np.asarray(geometry.scene.bounds_min, dtype=np.float64)
         self._bounds_max = np.asarray(geometry.scene.bounds_max, dtype=np.float64)
+        self._resolved: dict[str, tuple[str | None, str]] = {}
 
     def resolve(self, class_name: str) -> tuple[str | None, str]:
         """``(canonical class or None, size class)`` of a class name or a size-class name."""
+        cached = self._resolved.get(class_name)
+        if cached is not None:
+            return cached
         if class_name in SIZE_CLASSES:
-            return None, class_name
-        info = self.vocabulary.get(class_name)
-        return info.name, info.size_class
+            resolved: tuple[str | None, str] = (None, class_name)
+        else:
+            info = self.vocabulary.get(class_name)
+            resolved = (info.name, info.size_class)
+        self._resolved[class_name] = resolved
+        return resolved
 
     def max_range_m(self, class_name: str) -> float:
         """Effective range [m] of a class (or of a size class)."""
