@@ -306,3 +306,24 @@ def test_region_agrees_with_detector():
     assert implied == len(poses)
     assert n_detectable >= 60  # the test sees enough positives to mean something
     assert agree / total > 0.99
+
+
+def test_input_errors():
+    from slim_fg.errors import SceneError, VocabularyError
+
+    scene = doorway_scene()
+    geometry = WorldGeometry.from_scene(scene)
+    other = make_scene()
+    with pytest.raises(SceneError, match="static boxes differ"):
+        Detector(other, geometry)
+    detector = Detector(scene, geometry)
+    T = camera_pose(3.5, 5.0, 0.0, 1.0)
+    with pytest.raises(VocabularyError):
+        detector.effective_region(T, np.zeros((1, 3)), "flux capacitor")
+    with pytest.raises(ValueError, match=r"T_world_camera must be a finite \(4, 4\)"):
+        detector.effective_region(np.eye(3), np.zeros((1, 3)), "cup")
+    with pytest.raises(ValueError, match=r"points must have shape \(n, 3\)"):
+        detector.effective_region(T, np.zeros((4, 2)), "cup")
+    # Moving a target keeps the static geometry: the same WorldGeometry serves the new trial.
+    moved = scene.with_placements({"cup_door": 0})
+    assert Detector(moved, geometry).geometry is geometry
