@@ -201,3 +201,13 @@ def test_obstacles_above_the_robot_do_not_block():
     grid = NavigationGrid.from_scene(make_scene([shelf], robot=ROBOT))
     assert not grid.obstacles.any()
     assert grid.is_free(np.array([[5.0, 3.0]]))[0]
+
+
+def test_navigation_input_errors():
+    scene = make_scene()
+    with pytest.raises(SceneError, match="resolution_m must be > 0"):
+        NavigationGrid.from_scene(scene, 0.0)
+    with pytest.raises(ValueError, match="connectivity must be 8 or 16"):
+        NavigationGrid.from_scene(scene, connectivity=4)
+    with pytest.raises(ValueError, match=r"xy must have shape \(n, 2\)"):
+        NavigationGrid.from_scene(scene).is_free(np.zeros((3, 1)))
