@@ -12,10 +12,13 @@ in file order, so every ``jobs`` gives the same counts and the same KB bytes.
 from __future__ import annotations
 
 import multiprocessing
+import sys
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from itertools import islice
+from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import Any
 
@@ -158,6 +161,13 @@ def _mine_reader(
     return total
 
 
+def _mp_context() -> BaseContext:
+    """``fork`` on Linux (no re-import of ``__main__``, fast start), ``spawn`` elsewhere."""
+    if sys.platform == "linux":
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context("spawn")
+
+
 def _as_spec(item: str | Path | CorpusSpec, fmt: str | None, text_column: str | None) -> CorpusSpec:
     if isinstance(item, CorpusSpec):
         return item
@@ -215,12 +225,18 @@ def build_knowledge_base(
         if jobs > 1:
             pool = ProcessPoolExecutor(
                 max_workers=jobs,
-                mp_context=multiprocessing.get_context("spawn"),
+                mp_context=_mp_context(),
                 initializer=_init_worker,
                 initargs=(matcher, vocab),
             )
         for reader in readers:
-            total.merge(_mine_reader(reader, matcher, vocab, pool, jobs, progress))
+            try:
+                mined = _mine_reader(reader, matcher, vocab, pool, jobs, progress)
+            except BrokenProcessPool as exc:
+                raise KnowledgeBaseError(
+                    f"{reader.path}: a mining worker process died ({exc}); retry with jobs=1"
+                ) from exc
+            total.merge(mined)
             corpus_info.append(
                 {
                     "file": reader.path.name,
