@@ -134,9 +134,10 @@ def test_cli_solve_matches_libdai(tmp_path: Path) -> None:
 def test_cli_solve_sequential_and_exact(tmp_path: Path) -> None:
     out = tmp_path / "s.json"
     assert main(["fg", "solve", str(DATA / "slim_N5.uai"), "--schedule", "sequential",
-                 "--damping", "0", "--out", str(out)]) == 0
+                 "--out", str(out)]) == 0
     seq = json.loads(out.read_text())
-    assert seq["schedule"] == "sequential" and seq["converged"] and seq["iterations"] < 50
+    assert seq["schedule"] == "sequential" and seq["damping"] == 0.0
+    assert seq["converged"] and seq["iterations"] == 24
     out2 = tmp_path / "e.json"
     assert main(["fg", "solve", str(DATA / "slim_N5.fg"), "--method", "exact",
                  "--out", str(out2)]) == 0

@@ -23,8 +23,8 @@ The default, --schedule parallel --damping 0.5 --tol 1e-9 --max-iter 1000, is li
 BP[updates=PARALL,damping=0.5,tol=1e-9]: same start (uniform messages), geometric damping and
 stopping rule (largest change of any variable or factor belief <= tol), so it reaches libDAI's
 fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
-sweeps over colour classes of factors, use --damping 0) converges in fewer sweeps but may reach
-another BP fixed point on loopy graphs. --method exact uses brute force or pgmpy variable
+sweeps over colour classes of factors, undamped by default) converges in fewer sweeps but may
+reach another BP fixed point on loopy graphs. --method exact uses brute force or pgmpy variable
 elimination: small graphs only (the 5-entity SLiM graph; 6 entities need ~100 GB)."""
 
 
@@ -42,8 +42,9 @@ def register(subparsers: Any) -> None:
                    help="loopy BP (default) or exact inference (tiny graphs only)")
     p.add_argument("--schedule", choices=("parallel", "sequential"), default="parallel",
                    help="BP message schedule (default: parallel)")
-    p.add_argument("--damping", type=float, default=0.5,
-                   help="geometric damping in [0, 1): old**d * new**(1-d) (default: 0.5)")
+    p.add_argument("--damping", type=float, default=None,
+                   help="geometric damping in [0, 1): old**d * new**(1-d) (default: 0.5 for "
+                        "the parallel schedule, 0 for the sequential one)")
     p.add_argument("--tol", type=float, default=1e-9,
                    help="stop when the largest belief change is <= TOL (default: 1e-9)")
     p.add_argument("--max-iter", type=int, default=1000,
@@ -66,7 +67,9 @@ def _solve(args: argparse.Namespace) -> int:
     from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
 
     try:
-        config = BPConfig(schedule=args.schedule, damping=args.damping, tol=args.tol,
+        damping = args.damping if args.damping is not None else (
+            0.5 if args.schedule == "parallel" else 0.0)
+        config = BPConfig(schedule=args.schedule, damping=damping, tol=args.tol,
                           max_iter=args.max_iter, log_domain=args.log_domain)
     except ValueError as exc:
         raise FactorGraphError(f"bad option: {exc}") from None
