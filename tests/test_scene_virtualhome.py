@@ -159,3 +159,19 @@ def test_example_graphs_import_and_validate(k):
     # every target placement rests on an imported landmark
     ids = {o.id for o in scene.landmarks()}
     assert all(p.support in ids for t in scene.targets() for p in t.placements)
+
+
+def test_room_without_door_jamb_gets_a_doorway():
+    graph = json.loads(TINY.read_text())
+    graph["nodes"] = [n for n in graph["nodes"] if n["class_name"] != "doorjamb"]
+    scene = scene_from_virtualhome(graph, seed=3)
+    walls = {o.id: o.box for o in scene.obstacles if o.kind == "wall"}
+    # the wall between the rooms is cut once, 1.0 m wide, where both sides are free
+    assert sorted(k for k in walls if k.startswith("wall_1_0")) == ["wall_1_0_a", "wall_1_0_b"]
+    a, b = walls["wall_1_0_a"], walls["wall_1_0_b"]
+    gap = (b.center[1] - b.size[1] / 2) - (a.center[1] + a.size[1] / 2)
+    assert gap == pytest.approx(1.0)
+    from slim_fg.scene.validation import free_space
+
+    space = free_space(scene)
+    assert space.reachable.sum() == space.free.sum()  # both rooms reachable

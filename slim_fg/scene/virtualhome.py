@@ -19,7 +19,9 @@ Walls and doors
     tile). Walls are rebuilt on the floor-tile lattice instead: a wall 0.1 m thick on every tile
     edge between two rooms or between a room and the outside, with an opening wherever a
     ``doorjamb`` stands on an edge between two rooms (as wide as the jamb). Doors between rooms
-    are left open; doors to the outside stay shut, so the robot stays inside.
+    are left open; doors to the outside stay shut, so the robot stays inside. A room the robot
+    still cannot reach (an open arch without a jamb) gets a 1 m doorway cut into the wall it
+    shares with the reachable part (logged as a warning).
     Walls are therefore accurate to the ~3 cm by which tiles stray from the lattice.
 Objects
     Class names map through :data:`VIRTUALHOME_CLASS_MAP` (then the vocabulary's phrases).
@@ -180,6 +182,8 @@ TILE_M = 2.5
 WALL_THICKNESS_M = 0.1
 WALL_HEIGHT_M = 2.5
 START_CLEARANCE_M = 0.6
+#: Width of a doorway cut where no door jamb joins a room to the rest [m].
+FALLBACK_DOOR_M = 1.0
 FLOOR_STANDING_M = 0.1
 MIN_OBSTACLE_HEIGHT_M = 0.3
 MIN_OBSTACLE_AREA_M2 = 0.04
@@ -604,6 +608,7 @@ def scene_from_virtualhome(
         description=f"Imported from VirtualHome graph {Path(source).name} by slim-fg (seed {seed}).",
     )
     scene = replace(scene, start_pose=_pick_start(scene, rng))
+    scene = _open_unreachable_rooms(scene, source)
     space = free_space(scene)
 
     # targets
@@ -780,6 +785,110 @@ def _snap_to_support(
             bottom = support.box.z_max
         return replace(p, center=np.array([clamped[0], clamped[1], bottom + size[2] / 2]))
     return replace(p, support=None)
+
+
+def _open_unreachable_rooms(scene: Scene, source: str, max_openings: int = 10) -> Scene:
+    """Cut a doorway into a wall for each room the robot cannot reach from its start.
+
+    Graphs join rooms through door jambs; a passage without one (an open arch) would be walled
+    off by the tile-lattice walls. For every room that has free space but none reachable, the
+    wall between it and the reachable part with the longest stretch free on both sides gets a
+    :data:`FALLBACK_DOOR_M` opening in the middle of that stretch (logged).
+    """
+    from slim_fg.scene.validation import free_space
+
+    for _ in range(max_openings):
+        space = free_space(scene)
+        cells = space.cell_centers(np.ones_like(space.free))
+        room_index = scene.room_at(cells).reshape(space.free.shape)
+        cut_off = [
+            k
+            for k in range(len(scene.rooms))
+            if (space.free & (room_index == k)).any()
+            and not (space.reachable & (room_index == k)).any()
+        ]
+        if not cut_off:
+            return scene
+        best: tuple[float, int, float] | None = None  # (free length, obstacle index, centre)
+        for index, wall in enumerate(scene.obstacles):
+            if wall.kind != "wall":
+                continue
+            box = wall.box
+            along = 0 if box.size[0] >= box.size[1] else 1
+            across = 1 - along
+            half = box.size[along] / 2
+            ts = np.arange(-half + 0.05, half - 0.05 + 1e-9, 0.05)
+            if len(ts) == 0:
+                continue
+            pts = np.repeat(box.center[None, :2], len(ts), axis=0)
+            pts[:, along] += ts
+            sides = []
+            for sign in (-1.0, 1.0):
+                side = pts.copy()
+                side[:, across] += sign * (box.size[across] / 2 + scene.robot.radius_m + 0.1)
+                ij = np.floor((side - scene.bounds_min[:2]) / space.resolution).astype(int)
+                ok = np.all((ij >= 0) & (ij < space.free.shape), axis=1)
+                ij = np.clip(ij, 0, np.array(space.free.shape) - 1)
+                sides.append(
+                    (
+                        ok & space.free[ij[:, 0], ij[:, 1]],
+                        ok & space.reachable[ij[:, 0], ij[:, 1]],
+                        np.where(ok, room_index[ij[:, 0], ij[:, 1]], -1),
+                    )
+                )
+            (free_a, reach_a, room_a), (free_b, reach_b, room_b) = sides
+            good = (
+                free_a
+                & free_b
+                & ((reach_a & np.isin(room_b, cut_off)) | (reach_b & np.isin(room_a, cut_off)))
+            )
+            # longest run of good samples
+            run_start, best_run = None, (0.0, 0.0)
+            for k, flag in enumerate([*good.tolist(), False]):
+                if flag and run_start is None:
+                    run_start = k
+                elif not flag and run_start is not None:
+                    length = (k - run_start) * 0.05
+                    if length > best_run[0]:
+                        best_run = (length, float((ts[run_start] + ts[k - 1]) / 2))
+                    run_start = None
+            if best_run[0] >= 0.2 and (best is None or best_run[0] > best[0]):
+                best = (best_run[0], index, best_run[1])
+        if best is None:
+            LOGGER.warning(
+                "%s: rooms %s cannot be reached and no wall can be opened",
+                source,
+                [scene.rooms[k].id for k in cut_off],
+            )
+            return scene
+        _, index, centre = best
+        wall = scene.obstacles[index]
+        box = wall.box
+        along = 0 if box.size[0] >= box.size[1] else 1
+        lo = box.center[along] - box.size[along] / 2
+        hi = box.center[along] + box.size[along] / 2
+        door_lo = box.center[along] + centre - FALLBACK_DOOR_M / 2
+        door_hi = box.center[along] + centre + FALLBACK_DOOR_M / 2
+        pieces = []
+        for k, (a, b) in enumerate(((lo, door_lo), (door_hi, hi))):
+            if b - a > 0.02:
+                center = box.center.copy()
+                size = box.size.copy()
+                center[along], size[along] = (a + b) / 2, b - a
+                pieces.append(
+                    Obstacle(id=f"{wall.id}_{'ab'[k]}", box=Box(center, size), kind="wall")
+                )
+        LOGGER.warning(
+            "%s: no door joins room(s) %s; opened %.1f m in %s",
+            source,
+            [scene.rooms[k].id for k in cut_off],
+            FALLBACK_DOOR_M,
+            wall.id,
+        )
+        scene = replace(
+            scene, obstacles=scene.obstacles[:index] + tuple(pieces) + scene.obstacles[index + 1 :]
+        )
+    return scene
 
 
 def _pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, float]:
