@@ -108,8 +108,8 @@ class PoseOptimizationConfig:
     min_clearance_m: float = 0.0
     sdf_step_m: float = 0.05
     max_iterations: int = 10
-    relative_error_tol: float = 1e-3
-    absolute_error_tol: float = 1e-8
+    relative_error_tol: float = 1e-2
+    absolute_error_tol: float = 1e-3
 
     def __post_init__(self) -> None:
         for name in (
