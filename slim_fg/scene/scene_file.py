@@ -401,6 +401,8 @@ def load_scene(
 
         path = default_scene_path()
     source = str(path)
+    if not Path(path).is_file():
+        raise FileNotFoundError(f"{source}: no such scene file")
     try:
         with open_text(path) as handle:
             data = yaml.safe_load(handle)
