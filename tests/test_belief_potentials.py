@@ -89,7 +89,7 @@ def test_context_potential_on_only_is_indicator() -> None:
 
 
 def test_disjoint_is_one_minus_others() -> None:
-    cfg = ContextConfig()
+    cfg = ContextConfig(pair_floor=0.0)
     s = np.array([[0.5, 0.5, 0.5]])
     xj = np.zeros((1, 1, 3))
     xi = np.array([[[3.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])  # far apart; same centre (Contain/In-free: equal sizes)
@@ -118,7 +118,7 @@ def test_measurement_potential_values() -> None:
     det = np.array([[0.0, 0.0, 0.0]])
     phi = np.exp(log_measurement_potential(pts, inside, det, 0.2, cfg))
     assert_allclose(phi, [0.9, 0.1 * 0.1 / 0.9, 0.1], rtol=1e-9)
-    assert_allclose(detection_sigma(np.array([1.2, 0.8, 0.75]), cfg), 0.15 + 0.25 * 1.2)
+    assert_allclose(detection_sigma(np.array([1.2, 0.8, 0.75]), cfg), [0.34, 0.26, 0.25])
 
 
 def test_measurement_zero_probability_gives_minus_inf() -> None:

@@ -67,26 +67,28 @@ class MeasurementConfig:
 
     * no detection of c: ``P_FN`` if ``x`` in E, ``P_TN`` otherwise;
     * detections of c: ``m(x) P_TP + (1 - m(x)) P_FP q(x)`` with the match
-      ``m(x) = max_d exp(-|x - p_d|^2 / (2 s_i^2))`` and ``q(x) = P_FN / P_TN`` in E, 1 outside
+      ``m(x) = max_d exp(-1/2 sum_a (x_a - p_d,a)^2 / s_i,a^2)`` and ``q(x) = P_FN / P_TN`` in
+      E, 1 outside
       (an unmatched particle in E means the detection is a false positive *and* the object was
       missed there).
 
-    ``s_i = detection_sigma_m + detection_size_factor * max(size_i)`` [m].
+    ``s_i,a = detection_sigma_m + detection_size_factor * size_i,a`` [m] per axis a.
 
     Parameters
     ----------
     p_tp, p_fp, p_tn, p_fn : probabilities in [0, 1] of true/false positive/negative detection.
         Defaults 0.9 / 0.1 / 0.9 / 0.1 (a good detector inside its effective range).
-    detection_sigma_m : base std [m] of the detected centre's error (depth noise). Default 0.15.
-    detection_size_factor : extra std per metre of the object's largest side. Default 0.25.
+    detection_sigma_m : base std [m] of the detected centre's error (depth noise). Default 0.1.
+    detection_size_factor : extra std per metre of the object's side along each axis (the
+        detected centre of a large object is less precise). Default 0.2.
     """
 
     p_tp: float = 0.9
     p_fp: float = 0.1
     p_tn: float = 0.9
     p_fn: float = 0.1
-    detection_sigma_m: float = 0.15
-    detection_size_factor: float = 0.25
+    detection_sigma_m: float = 0.1
+    detection_size_factor: float = 0.2
 
     def __post_init__(self) -> None:
         for name in ("p_tp", "p_fp", "p_tn", "p_fn"):
@@ -108,8 +110,12 @@ class ContextConfig:
         and 0.5 (a cup near a 1.2 m table: 0.57 m along the table's length).
     disjoint_floor : phi_Disjoint = max(1 - sum of the other phi_r, disjoint_floor). Default 1e-3.
     pair_floor : the summed potential of one neighbour pair is clipped below at this value, so
-        that 0/1 predicates never annihilate a belief (a particle that satisfies no likely
-        relation is a thousand times less likely, not impossible). Default 1e-3.
+        that 0/1 predicates never annihilate a belief: a particle that satisfies no likely
+        relation is 50 times less likely, not impossible. Default 0.02: it also damps the Monte
+        Carlo noise of the sum over a diffuse neighbour's M particles (a table whose cup is still
+        uniform must not lock onto the few table particles that happen to be under a cup
+        particle, each worth 1/M = 0.01); 1e-3 let the table's height drift by 6 cm in the
+        cup-on-table test, 0.02 by under 4 cm.
     mode : ``"full"`` sums over all M of j's particles (O(n K M^2)); ``"representative"`` over
         ``n_representatives`` particles systematically resampled from j's belief, each carrying
         1/C of its mass (O(n K M C)).
@@ -123,7 +129,7 @@ class ContextConfig:
     proximity_base_m: float = 0.25
     proximity_size_factor: float = 0.5
     disjoint_floor: float = 1e-3
-    pair_floor: float = 1e-3
+    pair_floor: float = 0.02
     mode: ContextMode = "full"
     n_representatives: int = 16
     max_pairs_per_chunk: int = 2**16

@@ -54,16 +54,17 @@ def predict_positions(
     return result
 
 
-def detection_sigma(size_m: NDArray[np.float64], config: MeasurementConfig) -> float:
-    """Std [m] of the detection neighbourhood: ``detection_sigma_m + factor * max(size)``."""
-    return float(config.detection_sigma_m + config.detection_size_factor * float(np.max(size_m)))
+def detection_sigma(size_m: NDArray[np.float64], config: MeasurementConfig) -> NDArray[np.float64]:
+    """(3,) per-axis std [m] of the detection neighbourhood: ``detection_sigma_m + factor * size``."""
+    result: NDArray[np.float64] = config.detection_sigma_m + config.detection_size_factor * np.asarray(size_m, dtype=np.float64)
+    return result
 
 
 def log_measurement_potential(
     positions: NDArray[np.float64],
     in_region: NDArray[np.bool_] | None,
     detected_positions: NDArray[np.float64],
-    sigma_m: float,
+    sigma_m: NDArray[np.float64] | float,
     config: MeasurementConfig,
 ) -> NDArray[np.float64]:
     """log phi_m for each particle (paper eq. 2 with a Gaussian match).
@@ -74,7 +75,7 @@ def log_measurement_potential(
     in_region : (M,) bool, particle in the effective region E of the view for this class; None
         when the view has no region (every particle counts as outside E).
     detected_positions : (D, 3) detected centres of this object's class [m] (D may be 0).
-    sigma_m : std [m] of the match Gaussian.
+    sigma_m : (3,) per-axis std [m] of the match Gaussian (or one number for all axes).
     config : P_TP, P_FP, P_TN, P_FN.
 
     Returns
@@ -93,9 +94,9 @@ def log_measurement_potential(
         if detected_positions.shape[0] == 0:
             phi = np.where(inside, config.p_fn, config.p_tn)
             return np.log(phi)
-        diff = positions[:, None, :] - detected_positions[None, :, :]
+        diff = (positions[:, None, :] - detected_positions[None, :, :]) / np.asarray(sigma_m, dtype=np.float64)
         sq = np.einsum("mdk,mdk->md", diff, diff)
-        match = np.exp(-0.5 * np.min(sq, axis=1) / (sigma_m * sigma_m))
+        match = np.exp(-0.5 * np.min(sq, axis=1))
         q_in = config.p_fn / config.p_tn if config.p_tn > 0 else 1.0
         unmatched = config.p_fp * np.where(inside, q_in, 1.0)
         phi = match * config.p_tp + (1.0 - match) * unmatched

@@ -150,7 +150,7 @@ def draw_reinvigoration(
     neighbours: Sequence[NeighbourSource],
     free_space: FreeSpaceSampler | None,
     detected_positions: NDArray[np.float64],
-    detection_sigma_m: float,
+    detection_sigma_m: NDArray[np.float64] | float,
     config: ContextConfig,
     rng: np.random.Generator,
 ) -> NDArray[np.float64]:
@@ -166,7 +166,7 @@ def draw_reinvigoration(
     rooms, neighbours : the relational sources.
     free_space : the free-space sampler or None.
     detected_positions : (D, 3) detected centres [m].
-    detection_sigma_m : std [m] around a detection.
+    detection_sigma_m : (3,) per-axis std [m] around a detection.
     config : context settings (Proximity spread).
     rng : the object's generator.
 
