@@ -153,6 +153,7 @@ def main() -> int:
     parser.add_argument("--steps", type=int, default=20, help="planning steps to time")
     parser.add_argument("--method", choices=["hybrid", "direct"], default="hybrid")
     parser.add_argument("--criterion", choices=["bic", "bayesian"], default="bic")
+    parser.add_argument("--max-components", type=int, default=4, help="GMMConfig.max_components")
     parser.add_argument("--synthetic", action="store_true", help="use the hand-made SDF world")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -166,7 +167,7 @@ def main() -> int:
     if world is None:
         world = synthetic_world()
     config = PlannerConfig(sensor=world.sensor)
-    gmm_config = GMMConfig(criterion=args.criterion)
+    gmm_config = GMMConfig(criterion=args.criterion, max_components=args.max_components)
     rng = make_rng(args.seed)
     cooccurrence = {name: float(v) for name, v in zip(world.landmarks, rng.uniform(0.1, 0.9, 12))}
 
@@ -231,7 +232,8 @@ def main() -> int:
 
     print(f"world: {world.name}")
     print(
-        f"{args.steps} steps, method {args.method}, GMM criterion {args.criterion}, "
+        f"{args.steps} steps, method {args.method}, GMM criterion {args.criterion} "
+        f"(max {args.max_components} components), "
         f"13 objects x {N_PARTICLES} particles"
     )
     print(
