@@ -1,0 +1,126 @@
+"""``slim-fg search``: run one simulated object search and report it.
+
+::
+
+    slim-fg search [--scene SCENE] [--target CLASS] [--method M] [--seed S] [--kb KB]
+                   [--placement K] [--json OUT] [--plot OUT.png] [--gif OUT.gif]
+
+Defaults: the bundled apartment, the cup, ``ihs-unknown``, seed 0, placement 0. Exit status 0
+when the target is found, 1 when the search ends without it, 2 on bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add ``search`` to the top-level parser."""
+    from slim_fg.search.methods import METHOD_NAMES
+
+    parser = subparsers.add_parser(
+        "search",
+        help="run one simulated object search (SLiM) and report views, time and path",
+        description="Run one simulated search episode: belief update, GMMs, view poses, utility, "
+        "navigate, observe, until the target is found, its belief converges, or time runs out.",
+    )
+    parser.add_argument("--scene", default=None, help="scene .yaml (default: maps/apartment.yaml)")
+    parser.add_argument(
+        "--target", default="cup", help="target class, spaces or underscores (default: cup)"
+    )
+    parser.add_argument(
+        "--method",
+        default="ihs-unknown",
+        help=f"one of {', '.join(METHOD_NAMES)} (default: ihs-unknown)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    parser.add_argument(
+        "--kb", default=None, help="knowledge base .json (default: the bundled one)"
+    )
+    parser.add_argument(
+        "--placement", type=int, default=0, help="target placement index (default: 0)"
+    )
+    parser.add_argument(
+        "--max-time", type=float, default=300.0, help="time limit [s] (default: 300)"
+    )
+    parser.add_argument(
+        "--json", dest="json_out", default=None, help="write the episode as JSON here"
+    )
+    parser.add_argument("--plot", default=None, help="write the search path on the map (PNG)")
+    parser.add_argument("--gif", default=None, help="write an animation of the beliefs (GIF)")
+    parser.add_argument("--oracle", action="store_true", help="also compute the oracle path length")
+    parser.set_defaults(func=_cmd_search)
+
+
+def _cmd_search(args: argparse.Namespace) -> int:
+    from slim_fg.errors import SlimError
+    from slim_fg.io_utils import atomic_write
+    from slim_fg.paths import default_scene_path
+    from slim_fg.search.episode import (
+        EpisodeConfig,
+        episode_entities,
+        load_world,
+        relation_marginals,
+        resolve_target,
+        run_search,
+    )
+    from slim_fg.search.methods import get_method
+
+    if args.placement < 0:
+        raise SlimError(f"--placement must be >= 0, got {args.placement}")
+    if not args.max_time > 0:
+        raise SlimError(f"--max-time must be > 0, got {args.max_time}")
+    method = get_method(args.method)
+    scene_path = args.scene if args.scene is not None else str(default_scene_path())
+    config = EpisodeConfig(max_time_s=args.max_time, record_beliefs=args.gif is not None)
+    scene, world = load_world(scene_path, config.world)
+    target = resolve_target(scene, args.target)
+    if args.placement >= len(target.placements):
+        raise SlimError(
+            f"--placement {args.placement}: {target.class_name!r} has {len(target.placements)} "
+            f"placement(s) in {scene_path} (0..{len(target.placements) - 1})"
+        )
+    marginals = (
+        relation_marginals(episode_entities(scene, target), args.kb) if method.use_context else None
+    )
+    log = run_search(
+        scene,
+        world,
+        target.class_name,
+        method,
+        marginals,
+        seed=args.seed,
+        placement=args.placement,
+        config=config,
+        oracle=args.oracle,
+    )
+    outcome = "FOUND" if log.success else f"NOT FOUND ({log.termination})"
+    print(
+        f"{scene.name}: {log.target} with {method.label} (seed {log.seed}, placement {log.placement}): "
+        f"{outcome}\n  views: {log.views}\n  search time: {log.search_time_s:.1f} s\n"
+        f"  path length: {log.path_length_m:.2f} m"
+        + (
+            f"\n  oracle path length: {log.oracle_path_length_m:.2f} m"
+            if log.oracle_path_length_m is not None
+            else ""
+        )
+    )
+    if args.json_out:
+        data = {"scene": scene_path, **{k: v for k, v in log.to_json().items() if k != "scene"}}
+        data["scene_name"] = scene.name
+        with atomic_write(args.json_out) as handle:
+            json.dump(data, handle, indent=1)
+            handle.write("\n")
+    if args.plot:
+        from slim_fg.search.plots import plot_search
+
+        plot_search(scene, log, args.plot)
+    if args.gif:
+        from slim_fg.search.plots import animate_search
+
+        animate_search(scene, log, args.gif)
+    sys.stdout.flush()
+    return 0 if log.success else 1

@@ -1,0 +1,437 @@
+"""One simulated search episode: the passive environment, the agent, the loop and its log.
+
+Input: a scene (file or :class:`~slim_fg.scene.model.Scene`), a target class, a method, a seed,
+a placement index and a knowledge base. Output: :class:`EpisodeLog` (success, views, search
+time, path length, trajectory, view poses, termination reason, optionally belief snapshots).
+
+The loop (paper, "Search Strategy" and "Experiments"):
+
+1. look from the start pose (one observation, not counted as a view pose);
+2. update every belief with the observation; stop if the target is confirmed
+   (a detection of its class that the belief confirms, :class:`~slim_fg.search.agent.AgentConfig`);
+3. stop if the target belief has converged without a detection, or the time limit is spent;
+4. fit GMMs, generate and optimise view poses, rank them (U_DS or U_HS), drive to the best
+   along the navigation path (1 m/s, 1.7 rad/s), observe there (a view pose) and go to 2.
+
+Search time counts driving, turning and ``RobotConfig.observation_time_s`` per observation;
+planning time (computation) is not counted, as in a simulator paused while planning. A success
+needs the confirmed detection to be a true object of the target class (not a false positive).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.errors import SceneError
+from slim_fg.location_belief import ObjectSpec
+from slim_fg.relation_graph.build import Entity
+from slim_fg.relation_graph.marginals import RelationMarginals, infer_relation_marginals
+from slim_fg.scene.model import Scene, SceneObject
+from slim_fg.scene.navigation import path_length_m, travel_time_s
+from slim_fg.search.agent import AgentConfig, SearchAgent
+from slim_fg.search.methods import SearchMethod, get_method
+from slim_fg.search.world import SearchWorld, WorldConfig
+from slim_fg.seeding import make_rng
+from slim_fg.sim.detector import Detector
+from slim_fg.view_planning.geometry import camera_poses
+from slim_fg.view_planning.next_view import NoFeasibleViewError
+from slim_fg.vocabulary import load_vocabulary
+
+logger = logging.getLogger(__name__)
+
+#: Paper: the robot's time budget per search [s].
+DEFAULT_MAX_TIME_S = 300.0
+#: Paper: noisy landmark prior, variance 2 m^2 in x and y.
+KNOWN_PRIOR_VARIANCE_M2 = 2.0
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """Settings of one episode.
+
+    Attributes
+    ----------
+    max_time_s : search time limit [s] (paper: 5 minutes).
+    max_views : hard cap on view poses (a guard; the time limit normally ends a search first).
+    known_prior_variance_m2 : variance of the Known methods' landmark prior in x and y [m^2].
+    record_beliefs : keep particle snapshots per step (for ``--gif``).
+    world : map resolutions.
+    agent : the agent's settings.
+    """
+
+    max_time_s: float = DEFAULT_MAX_TIME_S
+    max_views: int = 80
+    known_prior_variance_m2: float = KNOWN_PRIOR_VARIANCE_M2
+    record_beliefs: bool = False
+    world: WorldConfig = field(default_factory=WorldConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+
+    def __post_init__(self) -> None:
+        if not self.max_time_s > 0.0:
+            raise ValueError(f"EpisodeConfig.max_time_s must be > 0 [s], got {self.max_time_s}")
+        if self.max_views < 1:
+            raise ValueError(f"EpisodeConfig.max_views must be >= 1, got {self.max_views}")
+        if not self.known_prior_variance_m2 >= 0.0:
+            raise ValueError(
+                "EpisodeConfig.known_prior_variance_m2 must be >= 0, got "
+                f"{self.known_prior_variance_m2}"
+            )
+
+
+@dataclass(frozen=True)
+class BeliefSnapshot:
+    """Particles of every tracked object after one update (for animations)."""
+
+    robot_pose: tuple[float, float, float]
+    positions: Mapping[str, NDArray[np.float64]]
+    weights: Mapping[str, NDArray[np.float64]]
+
+
+@dataclass
+class EpisodeLog:
+    """What happened in one episode (the fields of ``slim-fg search --json``)."""
+
+    scene: str
+    target: str
+    method: str
+    seed: int
+    placement: int
+    success: bool
+    views: int
+    search_time_s: float
+    path_length_m: float
+    trajectory: list[list[float]]
+    view_poses: list[list[float]]
+    termination: str
+    found_object: str | None = None
+    target_position: list[float] = field(default_factory=list)
+    oracle_path_length_m: float | None = None
+    planning_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    snapshots: list[BeliefSnapshot] = field(default_factory=list, repr=False)
+
+    def to_json(self, *, trajectory: bool = True) -> dict[str, Any]:
+        """The log as JSON-ready data (snapshots left out)."""
+        data = asdict(self)
+        data.pop("snapshots")
+        if not trajectory:
+            data.pop("trajectory")
+        return data
+
+
+# --- set-up --------------------------------------------------------------------------------
+def resolve_target(scene: Scene, target: str) -> SceneObject:
+    """The scene's target object of class ``target`` (any phrase; spaces or underscores)."""
+    vocab = load_vocabulary()
+    name = vocab.canonical(target)
+    candidates = [o for o in scene.targets() if o.class_name == name]
+    if not candidates:
+        available = sorted({o.class_name for o in scene.targets()})
+        raise SceneError(
+            f"{scene.source}: no target of class {name!r}; the scene's targets are "
+            f"{', '.join(available) or 'none'}"
+        )
+    return candidates[0]
+
+
+def episode_entities(scene: Scene, target: SceneObject) -> list[Entity]:
+    """Relation-graph entities: the target, the scene's landmarks and its rooms."""
+    entities = [Entity(target.id, target.class_name, "object")]
+    entities += [Entity(o.id, o.class_name, "object") for o in scene.landmarks()]
+    entities += [Entity(r.id, r.class_name, "room") for r in scene.rooms]
+    return entities
+
+
+def object_spec(obj: SceneObject) -> ObjectSpec:
+    """The belief's view of a scene object: id, class, box size, movable flag."""
+    info = load_vocabulary().get(obj.class_name)
+    return ObjectSpec(obj.id, info.name, np.asarray(obj.box.size, dtype=np.float64), info.movable)
+
+
+@lru_cache(maxsize=8)
+def _cached_world(scene_path: str, mtime: float, config: WorldConfig) -> tuple[Scene, SearchWorld]:
+    from slim_fg.scene.scene_file import load_scene
+
+    scene = load_scene(scene_path)
+    return scene, SearchWorld(scene, config)
+
+
+@lru_cache(maxsize=32)
+def _cached_marginals(
+    kb_path: str | None, kb_mtime: float, entities: tuple[Entity, ...]
+) -> RelationMarginals:
+    from slim_fg.knowledge_base import load_knowledge_base
+
+    kb = load_knowledge_base(kb_path)
+    return infer_relation_marginals(list(entities), kb)
+
+
+def load_world(
+    scene_path: str | Path, config: WorldConfig | None = None
+) -> tuple[Scene, SearchWorld]:
+    """Load a scene file and build its map, cached per process (the benchmark reuses it)."""
+    path = Path(scene_path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    return _cached_world(str(path.resolve()), path.stat().st_mtime, config or WorldConfig())
+
+
+def relation_marginals(
+    entities: list[Entity], kb_path: str | Path | None = None
+) -> RelationMarginals:
+    """Marginals B(R_ij) for ``entities`` from a knowledge base, cached per process."""
+    mtime = Path(kb_path).stat().st_mtime if kb_path is not None and Path(kb_path).exists() else 0.0
+    return _cached_marginals(str(kb_path) if kb_path is not None else None, mtime, tuple(entities))
+
+
+def noisy_priors(
+    scene: Scene, variance_m2: float, *, rng: np.random.Generator
+) -> dict[str, NDArray[np.float64]]:
+    """Landmark priors: true centre + N(0, variance) in x and y, kept inside the bounds [m]."""
+    priors: dict[str, NDArray[np.float64]] = {}
+    sigma = float(np.sqrt(variance_m2))
+    lo, hi = scene.bounds_min, scene.bounds_max
+    for obj in scene.landmarks():
+        centre = np.asarray(obj.box.center, dtype=np.float64).copy()
+        centre[:2] += rng.normal(0.0, sigma, size=2)
+        priors[obj.id] = np.clip(centre, lo, hi)
+    return priors
+
+
+# --- oracle --------------------------------------------------------------------------------
+def oracle_path_length(
+    scene: Scene, world: SearchWorld, detector: Detector, target: SceneObject
+) -> float:
+    """Shortest path [m] from the start to the nearest pose that can detect the target.
+
+    Candidate positions are the free navigation cells within the target's effective range,
+    the camera facing the target; they are tried in order of path length (one all-goals pass),
+    in chunks, until one sees the target (detectable before P_TP). ``inf`` if none does.
+    """
+    nav = world.navigation
+    start = np.asarray(scene.start_pose[:2], dtype=np.float64)
+    field_ = nav.distances_from(start)
+    max_range = world.region.max_range_m(target.class_name)
+    free_idx = np.argwhere(nav.free)
+    xy = nav.cell_center(free_idx)
+    centre = np.asarray(target.box.center, dtype=np.float64)
+    near = np.linalg.norm(xy - centre[:2], axis=1) <= max_range
+    xy = xy[near]
+    if xy.shape[0] == 0:
+        return float("inf")
+    dist = field_.at(xy)
+    order = np.argsort(dist, kind="stable")
+    order = order[np.isfinite(dist[order])]
+    index = detector.object_ids.index(target.id)
+    height = float(scene.sensor.camera_height_m)
+    for k in order[:4000]:  # sorted by path length; stops at the first pose that sees the target
+        yaw = float(np.arctan2(centre[1] - xy[k, 1], centre[0] - xy[k, 0]))
+        T = camera_poses(np.array([xy[k, 0], xy[k, 1], yaw]), height)
+        if detector.detectable(T)[index]:
+            return float(dist[k])
+    return float("inf")
+
+
+# --- the loop ------------------------------------------------------------------------------
+def run_search(
+    scene: Scene,
+    world: SearchWorld,
+    target: str,
+    method: str | SearchMethod,
+    marginals: RelationMarginals | None,
+    *,
+    seed: int,
+    placement: int = 0,
+    config: EpisodeConfig | None = None,
+    oracle: bool = False,
+) -> EpisodeLog:
+    """Run one search episode in simulation.
+
+    Parameters
+    ----------
+    scene : the scene (target at any placement; ``placement`` chooses).
+    world : its map (:class:`SearchWorld` of the same scene).
+    target : target class (any phrase).
+    method : a method name or :class:`SearchMethod`.
+    marginals : relation marginals over :func:`episode_entities` (None: no context).
+    seed : the episode's seed; every random draw descends from it.
+    placement : target placement index (taken modulo the number of placements).
+    config : episode settings.
+    oracle : also compute the oracle lower bound on the path length.
+    """
+    t_wall = time.perf_counter()
+    cfg = config if config is not None else EpisodeConfig()
+    spec = method if isinstance(method, SearchMethod) else get_method(method)
+    target_obj = resolve_target(scene, target)
+    k = placement % len(target_obj.placements)
+    trial_scene = scene.with_placements({target_obj.id: k})
+    target_obj = trial_scene.object(target_obj.id)
+    rng = make_rng(seed)
+    rng_prior, rng_agent, rng_sensor = rng.spawn(3)
+    detector = Detector(trial_scene, world.geometry)
+    priors = noisy_priors(trial_scene, cfg.known_prior_variance_m2, rng=rng_prior)
+    agent = SearchAgent(
+        world,
+        object_spec(target_obj),
+        [object_spec(o) for o in trial_scene.landmarks()],
+        marginals,
+        spec,
+        priors=priors,
+        config=cfg.agent,
+        rng=rng_agent,
+    )
+    robot = scene.robot
+    pose = np.asarray(trial_scene.start_pose, dtype=np.float64)
+    height = float(scene.sensor.camera_height_m)
+    trajectory: list[list[float]] = [[float(v) for v in pose]]
+    view_poses: list[list[float]] = []
+    elapsed = 0.0
+    path_m = 0.0
+    planning_s = 0.0
+    views = 0
+    termination = "timeout"
+    found: str | None = None
+    success = False
+    snapshots: list[BeliefSnapshot] = []
+
+    while True:
+        observation = detector.observe(camera_poses(pose, height), rng=rng_sensor)
+        elapsed += robot.observation_time_s
+        confirmed = agent.observe(observation)
+        if cfg.record_beliefs:
+            snapshots.append(_snapshot(agent, pose))
+        if confirmed is not None:
+            found = confirmed.object_id
+            success = (
+                found is not None and trial_scene.object(found).class_name == target_obj.class_name
+            )
+            termination = "found" if success else "false-positive"
+            break
+        if agent.converged:
+            termination = "converged"
+            break
+        if elapsed >= cfg.max_time_s:
+            termination = "timeout"
+            break
+        if views >= cfg.max_views:
+            termination = "max-views"
+            break
+        t_plan = time.perf_counter()
+        try:
+            choice = agent.next_view(pose[:2])
+            goal = choice.pose_xyyaw
+        except NoFeasibleViewError:
+            logger.info("no feasible view; turning on the spot")
+            goal = pose + np.array([0.0, 0.0, scene.sensor.hfov_rad])
+        planning_s += time.perf_counter() - t_plan
+        try:
+            path = world.navigation.distances_from(pose[:2]).path_to(goal[:2])
+        except SceneError:  # the goal is cut off (a planner fallback pose): stay
+            goal = pose.copy()
+            path = np.vstack([pose[:2], pose[:2]])
+        if path.shape[0] == 0:
+            path = np.vstack([pose[:2], goal[:2]])
+        step_time = travel_time_s(path, float(pose[2]), float(goal[2]), robot)
+        if elapsed + step_time > cfg.max_time_s:
+            termination = "timeout"
+            break
+        elapsed += step_time
+        path_m += path_length_m(path)
+        for waypoint in path[1:-1]:
+            trajectory.append([float(waypoint[0]), float(waypoint[1]), float(goal[2])])
+        pose = np.asarray(goal, dtype=np.float64).copy()
+        trajectory.append([float(v) for v in pose])
+        view_poses.append([float(v) for v in pose])
+        views += 1
+
+    oracle_m = oracle_path_length(trial_scene, world, detector, target_obj) if oracle else None
+    return EpisodeLog(
+        scene=scene.name,
+        target=target_obj.class_name,
+        method=spec.name,
+        seed=int(seed),
+        placement=int(k),
+        success=bool(success),
+        views=int(views),
+        search_time_s=float(elapsed),
+        path_length_m=float(path_m),
+        trajectory=trajectory,
+        view_poses=view_poses,
+        termination=termination,
+        found_object=found,
+        target_position=[float(v) for v in target_obj.box.center],
+        oracle_path_length_m=oracle_m,
+        planning_time_s=float(planning_s),
+        wall_time_s=float(time.perf_counter() - t_wall),
+        snapshots=snapshots,
+    )
+
+
+def _snapshot(agent: SearchAgent, pose: NDArray[np.float64]) -> BeliefSnapshot:
+    return BeliefSnapshot(
+        robot_pose=(float(pose[0]), float(pose[1]), float(pose[2])),
+        positions={n: b.positions.copy() for n, b in agent.beliefs.items()},
+        weights={n: b.weights.copy() for n, b in agent.beliefs.items()},
+    )
+
+
+def run_episode(
+    scene_path: str,
+    target: str,
+    method: str,
+    seed: int,
+    placement: int,
+    kb_path: str | None = None,
+    *,
+    oracle: bool = True,
+    config: EpisodeConfig | None = None,
+) -> dict[str, Any]:
+    """One episode from files, as a JSON-ready dict (the benchmark harness calls this).
+
+    Returns the fields of ``slim-fg search --json`` (with the trajectory).
+    """
+    cfg = config if config is not None else EpisodeConfig()
+    scene, world = load_world(scene_path, cfg.world)
+    target_obj = resolve_target(scene, target)
+    spec = get_method(method)
+    marginals = (
+        relation_marginals(episode_entities(scene, target_obj), kb_path)
+        if spec.use_context
+        else None
+    )
+    log = run_search(
+        scene,
+        world,
+        target,
+        spec,
+        marginals,
+        seed=seed,
+        placement=placement,
+        config=cfg,
+        oracle=oracle,
+    )
+    return log.to_json()
+
+
+__all__ = [
+    "BeliefSnapshot",
+    "EpisodeConfig",
+    "EpisodeLog",
+    "episode_entities",
+    "load_world",
+    "noisy_priors",
+    "oracle_path_length",
+    "relation_marginals",
+    "resolve_target",
+    "run_episode",
+    "run_search",
+]
