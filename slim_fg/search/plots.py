@@ -20,6 +20,14 @@ from slim_fg.search.episode import EpisodeLog
 TARGET_COLOUR = "tab:red"
 
 
+def _trial_scene(scene: Scene, log: EpisodeLog) -> Scene:
+    """The scene with the episode's target at the episode's placement."""
+    for obj in scene.targets():
+        if obj.class_name == log.target:
+            return scene.with_placements({obj.id: log.placement})
+    return scene
+
+
 def _figure(scene: Scene, title: str) -> tuple[Any, Any]:
     import matplotlib
 
@@ -54,7 +62,7 @@ def draw_path(
     traj = np.asarray(data.get("trajectory") or [], dtype=np.float64).reshape(-1, 3)
     views = np.asarray(data.get("view_poses") or [], dtype=np.float64).reshape(-1, 3)
     if traj.shape[0]:
-        ax.plot(traj[:, 0], traj[:, 1], "-", color=colour, linewidth=1.6, zorder=6, label=label)
+        ax.plot(traj[:, 0], traj[:, 1], "-", color=colour, linewidth=1.6, zorder=11, label=label)
     for k, (x, y, yaw) in enumerate(views):
         ax.annotate(
             "",
@@ -91,7 +99,7 @@ def plot_search(scene: Scene, log: EpisodeLog, out: str | Path, *, dpi: int = 12
     """Write the search path and view poses of one episode on the map (PNG)."""
     outcome = "found" if log.success else log.termination
     fig, ax = _figure(
-        scene,
+        _trial_scene(scene, log),
         f"{log.method}: {log.target} ({outcome}) - {log.views} views, "
         f"{log.search_time_s:.0f} s, {log.path_length_m:.1f} m",
     )
@@ -127,7 +135,7 @@ def animate_search(
                 color=colour,
                 alpha=0.6,
                 linewidths=0,
-                zorder=6 if is_target else 5,
+                zorder=12 if is_target else 11,
                 label=name if k == 0 or is_target else None,
             )
         x, y, yaw = snap.robot_pose
