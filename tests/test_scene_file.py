@@ -15,18 +15,19 @@ from slim_fg.scene.scene_file import load_scene, save_scene, scene_from_dict, sc
 
 DATA = Path(__file__).parent / "data" / "scenes"
 
-#: bad file -> (field named in the message, words of the message)
+#: bad file -> (line, field named in the message, words of the message)
 BAD_SCENES = {
-    "bad_unknown_class.yaml": ("objects[0] (table).class", "unknown class 'flux capacitor'"),
-    "bad_outside_bounds.yaml": ("objects[0] (table)", "lies outside the bounds"),
-    "bad_wall_overlap.yaml": ("objects[0] (table)", "overlaps wall 'wall_north' by 0.10 m"),
-    "bad_start_collision.yaml": ("start_pose", "collides with 'table'"),
+    "bad_unknown_class.yaml": (16, "objects[0] (table).class", "unknown class 'flux capacitor'"),
+    "bad_outside_bounds.yaml": (16, "objects[0] (table)", "lies outside the bounds"),
+    "bad_wall_overlap.yaml": (16, "objects[0] (table)", "overlaps wall 'wall_north' by 0.10 m"),
+    "bad_start_collision.yaml": (5, "start_pose", "collides with 'table'"),
     "bad_unseeable_target.yaml": (
+        26,
         "objects[2] (cup).placements[1]",
         "no reachable robot position sees",
     ),
-    "bad_support.yaml": ("objects[2] (cup).placements[0].support", "does not rest on 'table'"),
-    "bad_not_yaml.yaml": ("not valid YAML", ""),
+    "bad_support.yaml": (22, "objects[2] (cup).placements[0].support", "does not rest on 'table'"),
+    "bad_not_yaml.yaml": (2, "not valid YAML", "expected ',' or ']'"),
 }
 
 
@@ -60,11 +61,12 @@ def test_small_scene_loads_with_defaults():
 
 @pytest.mark.parametrize("name", sorted(BAD_SCENES))
 def test_bad_scene_raises_naming_file_and_field(name):
-    field, words = BAD_SCENES[name]
+    line, field, words = BAD_SCENES[name]
     with pytest.raises(SceneError) as info:
         load_scene(DATA / name)
     message = str(info.value)
-    assert message.startswith(str(DATA / name) + ": ")
+    assert message.startswith(f"{DATA / name}:{line}: ")
+    assert "\n" not in message
     assert field in message
     assert words in message
 
@@ -74,7 +76,7 @@ def test_bad_scene_raises_naming_file_and_field(name):
 )
 def test_cli_check_and_render_exit_2_on_bad_scene(name, tmp_path, capsys):
     assert main(["scene", "check", str(DATA / name)]) == 2
-    assert BAD_SCENES[name][0] in capsys.readouterr().err
+    assert BAD_SCENES[name][1] in capsys.readouterr().err
     out = tmp_path / "x.png"
     assert main(["scene", "render", str(DATA / name), "--out", str(out)]) == 2
     assert not out.exists()

@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping, Sequence
+import re
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -71,14 +72,53 @@ _OBJECT_KEYS = _BOX_KEYS | {"id", "class", "target", "placements", "mesh", "supp
 _PLACEMENT_KEYS = {"position", "center", "yaw", "support", "note"}
 
 
-class _Reader:
-    """Field access that raises :class:`SceneError` naming the file and field path."""
+LineFinder = Callable[[str], "int | None"]
 
-    def __init__(self, source: str) -> None:
+_FIELD_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def _line_finder(text: str) -> LineFinder:
+    """A function giving the 1-based line of a field path (``objects[3] (sofa).class``) in
+    ``text``, or of the deepest part of the path that exists; None if none does."""
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        root = None
+
+    def line_of(field: str) -> int | None:
+        node = root
+        if node is None:
+            return None
+        line = None
+        for name, index in _FIELD_TOKEN.findall(re.sub(r" \([^)]*\)", "", field)):
+            child = None
+            if name and isinstance(node, yaml.MappingNode):
+                child = next((v for k, v in node.value if getattr(k, "value", None) == name), None)
+            elif index and isinstance(node, yaml.SequenceNode) and int(index) < len(node.value):
+                child = node.value[int(index)]
+            if child is None:
+                break
+            node = child
+            line = node.start_mark.line + 1
+        return line
+
+    return line_of
+
+
+def _where(source: str, field: str, line_of: LineFinder | None) -> str:
+    line = line_of(field) if line_of is not None else None
+    return f"{source}:{line}" if line is not None else source
+
+
+class _Reader:
+    """Field access that raises :class:`SceneError` naming the file, line and field path."""
+
+    def __init__(self, source: str, line_of: LineFinder | None = None) -> None:
         self.source = source
+        self.line_of = line_of
 
     def error(self, field: str, message: str) -> SceneError:
-        return SceneError(f"{self.source}: {field}: {message}")
+        return SceneError(f"{_where(self.source, field, self.line_of)}: {field}: {message}")
 
     def mapping(self, value: Any, field: str, allowed: set[str] | None = None) -> Mapping[str, Any]:
         if not isinstance(value, Mapping):
@@ -200,6 +240,7 @@ def scene_from_dict(
     vocabulary: Vocabulary | None = None,
     *,
     validate: bool = True,
+    line_of: LineFinder | None = None,
 ) -> Scene:
     """Build (and by default validate) a :class:`Scene` from parsed YAML.
 
@@ -209,6 +250,7 @@ def scene_from_dict(
     source : file name used in error messages.
     vocabulary : class vocabulary (default: the bundled one).
     validate : run :func:`slim_fg.scene.validation.scene_problems` and raise on the first problems.
+    line_of : maps a field path to its line in the file (``load_scene`` supplies it), for messages.
 
     Raises
     ------
@@ -218,10 +260,11 @@ def scene_from_dict(
         3. (``validate``) something lies outside the bounds, furniture overlaps a wall, a
            placement does not rest on its support, the start pose collides, or a target cannot be
            seen from any reachable pose.
-        The message names the file and the field (e.g. ``objects[3] (sofa).class``).
+        The message names the file, the line where known, and the field, e.g.
+        ``maps/x.yaml:41: objects[3] (sofa).class: unknown class ...``.
     """
     vocab = vocabulary or load_vocabulary()
-    r = _Reader(source)
+    r = _Reader(source, line_of)
     doc = r.mapping(data, "<top level>", _TOP_KEYS)
     version = doc.get("schema_version", SCHEMA_VERSION)
     if version != SCHEMA_VERSION:
@@ -360,19 +403,27 @@ def scene_from_dict(
     except ValueError as exc:
         raise r.error("<top level>", str(exc)) from None
     if validate:
-        validate_scene(scene, vocab, source=source)
+        validate_scene(scene, vocab, source=source, line_of=line_of)
     return scene
 
 
 def validate_scene(
-    scene: Scene, vocabulary: Vocabulary | None = None, *, source: str | None = None
+    scene: Scene,
+    vocabulary: Vocabulary | None = None,
+    *,
+    source: str | None = None,
+    line_of: LineFinder | None = None,
 ) -> None:
-    """Raise :class:`SceneError` listing the problems :mod:`slim_fg.scene.validation` finds."""
+    """Raise :class:`SceneError` listing the problems :mod:`slim_fg.scene.validation` finds.
+
+    The message starts with ``source`` (default ``scene.source``) and, if ``line_of`` is given,
+    the line of the first problem's field.
+    """
     from slim_fg.scene.validation import scene_problems
 
     problems = scene_problems(scene, vocabulary)
     if problems:
-        where = source or scene.source
+        where = _where(source or scene.source, problems[0][0], line_of)
         shown = "; ".join(f"{f}: {m}" for f, m in problems[:5])
         more = f" (and {len(problems) - 5} more)" if len(problems) > 5 else ""
         raise SceneError(f"{where}: {shown}{more}")
@@ -405,12 +456,16 @@ def load_scene(
         raise FileNotFoundError(f"{source}: no such scene file")
     try:
         with open_text(path) as handle:
-            data = yaml.safe_load(handle)
+            text = handle.read()
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise SceneError(f"{source}: not valid YAML: {exc}") from None
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{source}:{mark.line + 1}" if mark is not None else source
+        detail = " ".join(str(exc).replace('"<unicode string>"', "the file").split())
+        raise SceneError(f"{where}: not valid YAML: {detail}") from None
     except UnicodeDecodeError:
         raise SceneError(f"{source}: not a text file") from None
-    return scene_from_dict(data, source, vocabulary, validate=validate)
+    return scene_from_dict(data, source, vocabulary, validate=validate, line_of=_line_finder(text))
 
 
 def _r(value: float, digits: int = 4) -> float:
