@@ -573,6 +573,7 @@ def _run_parallel_uniform(
                             np.empty((c, b.n)), cols))
             elif b.shared:
                 mat = np.ascontiguousarray(b.mats[k].T)  # (c, P)
+                mat = mat / mat.max()  # scale only (see the no-normalisation note below)
                 if len(others) == 2:
                     buf = np.empty((c, c, b.n))
                     ops.append(("pair", others[0][:, None, :], others[1][None, :, :], buf,
@@ -580,7 +581,8 @@ def _run_parallel_uniform(
                 else:
                     ops.append(("shared", others, mat, cols))
             else:
-                ops.append(("table", others, b.mats[k], cols))
+                mats = b.mats[k] / b.mats[k].max(axis=(1, 2), keepdims=True)  # scale only
+                ops.append(("table", others, mats, cols))
     beliefs = eng.var_beliefs(np.zeros(eng.n_states))
     history: list[float] = []
     change = np.inf
@@ -620,9 +622,10 @@ def _run_parallel_uniform(
             np.log(np.exp(new).sum(0), out=norm)
             new -= norm
         else:
-            np.sum(new, axis=0, out=norm)
-            np.maximum(norm, _TINY, out=norm)
-            np.divide(new, norm, out=new)
+            # No normalisation: beliefs, var->factor messages (shifted by their maximum) and
+            # damped log-messages are invariant to a per-message scale, and the scale stays
+            # bounded because every q has maximum 1 and every table maximum 1 (tables spanning
+            # more than ~1e300 need log_domain=True). Saves three passes per iteration.
             with np.errstate(divide="ignore"):
                 np.log(new, out=new)
         np.maximum(new, LOG_FLOOR, out=new)
