@@ -1,0 +1,150 @@
+"""The search loop: methods, one episode end to end, determinism, the oracle, the agent API."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from slim_fg.errors import SceneError, SlimError
+from slim_fg.location_belief import DictRelationBeliefs
+from slim_fg.observation import Detection
+from slim_fg.scene.navigation import path_length_m
+from slim_fg.search import METHOD_NAMES, SearchAgent, get_method
+from slim_fg.search.episode import (
+    EpisodeConfig,
+    load_world,
+    noisy_priors,
+    oracle_path_length,
+    resolve_target,
+    run_search,
+)
+from slim_fg.sim.detector import Detector
+
+DATA = Path(__file__).parent / "data" / "search"
+TWO_ROOMS = DATA / "two_rooms.yaml"
+
+#: Hand-made marginals for the two-room home: the cup is on the table or the counter, in the kitchen.
+MARGINALS = DictRelationBeliefs(
+    {
+        ("cup", "table"): {"On": 0.6, "Proximity": 0.1, "Disjoint": 0.3},
+        ("cup", "counter"): {"On": 0.3, "Proximity": 0.1, "Disjoint": 0.6},
+        ("cup", "sofa"): {"On": 0.05, "Proximity": 0.05, "Disjoint": 0.9},
+        ("cup", "kitchen"): {"In": 0.9, "Disjoint": 0.1},
+        ("cup", "living_room"): {"In": 0.1, "Disjoint": 0.9},
+        ("table", "kitchen"): {"In": 0.9, "Disjoint": 0.1},
+        ("counter", "kitchen"): {"In": 0.9, "Disjoint": 0.1},
+        ("sofa", "living_room"): {"In": 0.9, "Disjoint": 0.1},
+    }
+)
+
+
+@pytest.fixture(scope="module")
+def world():
+    return load_world(TWO_ROOMS)
+
+
+def test_methods_are_the_papers_five_in_table_order():
+    assert METHOD_NAMES == ("uds", "ids-known-static", "ids-known-dynamic", "ids-unknown", "ihs-unknown")
+    assert get_method("IHS_Unknown").utility == "hybrid"
+    assert get_method("uds").use_context is False and get_method("uds").landmark_mode == "none"
+    assert get_method("ids-known-static").landmark_mode == "static"
+    assert get_method("ids-known-dynamic").landmark_mode == "known"
+    with pytest.raises(SlimError, match="unknown method 'ihs'"):
+        get_method("ihs")
+
+
+def test_resolve_target_accepts_phrases_and_rejects_non_targets(world):
+    scene, _ = world
+    assert resolve_target(scene, "Mug").id == "cup"
+    with pytest.raises(SceneError, match="no target of class 'sofa'"):
+        resolve_target(scene, "sofa")
+
+
+@pytest.mark.parametrize("method", ["ihs-unknown", "ids-known-dynamic"])
+def test_episode_finds_the_cup_with_context(world, method):
+    scene, search_world = world
+    log = run_search(scene, search_world, "cup", method, MARGINALS, seed=3, placement=0)
+    assert log.success and log.termination == "found" and log.found_object == "cup"
+    assert 1 <= log.views <= 20
+    # The trajectory starts at the start pose; its length is the reported path length.
+    assert log.trajectory[0] == [1.0, 2.0, 0.0]
+    traj = np.asarray(log.trajectory)[:, :2]
+    assert path_length_m(traj) == pytest.approx(log.path_length_m, rel=1e-6, abs=1e-6)
+    # Time: at least driving at 1 m/s plus 2 s per observation (views + the look at the start).
+    assert log.search_time_s >= log.path_length_m / 1.0 + 2.0 * (log.views + 1) - 1e-9
+    assert log.search_time_s <= 300.0
+    assert len(log.view_poses) == log.views
+    # Every view pose is collision-free.
+    clearance = search_world.clearance_m(np.asarray(log.view_poses)[:, :2])
+    assert np.all(clearance > 0.0)
+
+
+def test_same_seed_same_episode_other_seed_other_episode(world):
+    scene, search_world = world
+    a = run_search(scene, search_world, "cup", "ihs-unknown", MARGINALS, seed=11, placement=1)
+    b = run_search(scene, search_world, "cup", "ihs-unknown", MARGINALS, seed=11, placement=1)
+    c = run_search(scene, search_world, "cup", "ihs-unknown", MARGINALS, seed=12, placement=1)
+    ja, jb, jc = a.to_json(), b.to_json(), c.to_json()
+    for data in (ja, jb, jc):
+        data.pop("wall_time_s")
+        data.pop("planning_time_s")
+    assert ja == jb
+    assert ja["trajectory"] != jc["trajectory"]
+
+
+def test_time_limit_ends_the_search(world):
+    scene, search_world = world
+    log = run_search(
+        scene, search_world, "cup", "uds", None, seed=0, placement=1,
+        config=EpisodeConfig(max_time_s=6.0),
+    )
+    assert log.search_time_s <= 6.0 + 1e-9
+    assert log.termination in ("timeout", "found")
+
+
+def test_oracle_path_length_against_hand_value(world):
+    """The cup (centre 6.1, 2.1, 0.805) is first seen 2.5 m away: from x = 6.1 - 2.49 on y ~ 2."""
+    scene, search_world = world
+    trial = scene.with_placements({"cup": 0})
+    target = trial.object("cup")
+    detector = Detector(trial, search_world.geometry)
+    oracle = oracle_path_length(trial, search_world, detector, target)
+    assert oracle == pytest.approx(3.61 - 1.0, abs=0.15)
+
+
+def test_noisy_priors_have_the_papers_variance(world):
+    scene, _ = world
+    rng = np.random.default_rng(0)
+    offsets = []
+    for _ in range(400):
+        priors = noisy_priors(scene, 2.0, rng=rng)
+        offsets.append(priors["table"][:2] - scene.object("table").box.center[:2])
+    offsets = np.asarray(offsets)
+    # Clipping to the 8 x 4 m bounds shrinks y a little; x keeps variance ~2.
+    assert np.var(offsets[:, 0]) == pytest.approx(2.0, rel=0.2)
+    assert np.all(priors["table"][2] == scene.object("table").box.center[2])
+
+
+def test_agent_api_for_a_real_robot(world):
+    """Own detections and poses in, next view out (the README's real-robot example)."""
+    scene, search_world = world
+    agent = SearchAgent.create(search_world, "coffee mug", kb=None, method="ihs-unknown", seed=5)
+    T = np.eye(4)
+    T[:3, 3] = [1.0, 2.0, scene.sensor.camera_height_m]
+    assert agent.observe(search_world.observation(T, [])) is None
+    choice = agent.next_view(np.array([1.0, 2.0]))
+    assert search_world.clearance_m(choice.pose_xyyaw[None, :2])[0] > 0.0
+    # A detection the belief confirms (after a look or two) is reported; E must hold it.
+    T2 = np.eye(4)
+    T2[:3, 3] = [4.5, 2.1, scene.sensor.camera_height_m]
+    cup = np.array([6.1, 2.1, 0.805])
+    assert search_world.region.contains(T2, cup[None], "cup")[0]
+    confirmed = None
+    for _ in range(5):
+        confirmed = agent.observe(search_world.observation(T2, [Detection("cup", cup)]))
+        if confirmed is not None:
+            break
+    assert confirmed is not None
+    assert np.linalg.norm(agent.target_belief.mean() - cup) < 0.5
