@@ -150,13 +150,17 @@ def main() -> int:
             }
             rows.append(row)
             f_ratio = row["libdai_fastest_s"] / med if fastest else float("nan")
+            f_best = row["libdai_fastest_s"] / best if fastest else float("nan")
             d_ratio = row["libdai_damped_s"] / med if damped else float("nan")
+            row.update(speedup_vs_fastest_median=f_ratio, speedup_vs_fastest_min=f_best,
+                       speedup_vs_damped_median=d_ratio)
             print(
                 f"N={n:3d} {label:40s} it={res.iterations:4d} conv={res.converged!s:5s} "
-                f"{med:8.4f} s ({best:.4f})  peak {row['peak_MB']:7.1f} MB  "
-                f"build {build_s:.3f} s  | libDAI fastest {row['libdai_fastest']} "
-                f"{row['libdai_fastest_s']} s -> {f_ratio:5.1f}x faster; damped PARALL "
-                f"{row['libdai_damped_s']} s -> {d_ratio:5.1f}x; max|diff| vs damped {diff:.1e}"
+                f"{med:7.4f} s (min {best:.4f})  peak {row['peak_MB']:6.1f} MB  "
+                f"build {build_s:.3f} s | libDAI fastest {row['libdai_fastest']} "
+                f"{row['libdai_fastest_s']:.3g} s: {f_ratio:4.1f}x faster (min {f_best:4.1f}x); "
+                f"damped PARALL {row['libdai_damped_s']:.3g} s: {d_ratio:4.1f}x; "
+                f"max|diff| vs damped {diff:.1e}"
             )
     if args.exact:
         from slim_fg.relation_graph.exact import pgmpy_marginals
