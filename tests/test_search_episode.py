@@ -147,4 +147,6 @@ def test_agent_api_for_a_real_robot(world):
         if confirmed is not None:
             break
     assert confirmed is not None
-    assert np.linalg.norm(agent.target_belief.mean() - cup) < 0.5
+    belief = agent.target_belief
+    near = np.linalg.norm(belief.positions - cup, axis=1) <= agent.config.found_radius_m
+    assert belief.weights[near].sum() >= agent.config.found_mass
