@@ -6,8 +6,11 @@ object has about ``--related`` neighbours with 1 - B(Disjoint) > 0.2 plus its ro
 a 4 m, 90 degree wedge as E and two detections. Cases: 13 objects x 100 particles and 30 objects x
 1000 particles, each with the full O(n K M^2) context and the O(n K M C) representative option.
 
+Two layouts: "spread" (objects anywhere in the apartment: few particle pairs are close, the
+exact box-predicate pass sees few pairs) and "clustered" (all objects within 2 m: the worst case).
+
 Usage: ``.venv/bin/python tools/bench_belief.py [--repeats 20] [--seed 0]``. Prints a table of
-median wall times and the full / representative ratio.
+median (and minimum) wall times per update and the full / representative ratio.
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ from slim_fg.relation_graph.relations import N_RELATIONS, Relation
 SIZES = np.array([[0.09, 0.09, 0.11], [0.35, 0.25, 0.03], [1.2, 0.8, 0.75], [2.0, 0.9, 0.85], [0.8, 0.75, 1.8]])
 
 
-def make_scene(n_objects: int, n_particles: int, related: float, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+def make_scene(n_objects: int, n_particles: int, related: float, rng: np.random.Generator, layout: str = "spread"):  # type: ignore[no-untyped-def]
     rooms = (
         RoomRegion.from_box("kitchen", "kitchen", (0, 0, 0), (5, 5, 2.5)),
         RoomRegion.from_box("living room", "living room", (5, 0, 0), (10, 6, 2.5)),
@@ -44,7 +47,10 @@ def make_scene(n_objects: int, n_particles: int, related: float, rng: np.random.
     )
     names = [f"obj{k:02d}" for k in range(n_objects)]
     specs = [ObjectSpec(n, f"class{k % 7}", SIZES[k % len(SIZES)], movable=bool(k % 2)) for k, n in enumerate(names)]
-    priors = {n: rng.uniform((0, 0, 0.3), (10, 11, 1.2)) for n in names}
+    if layout == "spread":  # objects anywhere in the apartment
+        priors = {n: rng.uniform((0, 0, 0.3), (10, 11, 1.2)) for n in names}
+    else:  # every object within 2 m x 2 m x 1 m: most particle pairs are near (worst case)
+        priors = {n: rng.uniform((3, 3, 0.3), (5, 5, 1.3)) for n in names}
     table: dict[tuple[str, str], NDArray[np.float64]] = {}
     p_related = related / max(n_objects - 1, 1)
     for a in range(n_objects):
@@ -89,7 +95,7 @@ def time_update(beliefs, obs, marginals, env, config, repeats: int, seed: int): 
         t0 = time.perf_counter()
         filter_step(beliefs, obs, marginals, environment=env, config=config, rng=rng)
         times.append(time.perf_counter() - t0)
-    return float(np.median(times)), result
+    return float(np.median(times)), float(np.min(times)), result
 
 
 def main() -> None:
@@ -101,15 +107,19 @@ def main() -> None:
     args = parser.parse_args()
     full = ParticleFilterConfig()
     rep = replace(full, context=ContextConfig(mode="representative", n_representatives=args.representatives))
-    print(f"# one update of Algorithm 1; median of {args.repeats} runs; C = {args.representatives}")
-    print("| objects x M | K (mean Gamma, objects + rooms) | edges | full [ms] | representative [ms] | full / rep |")
-    print("|---|---|---|---|---|---|")
-    for n, m, reps in ((13, 100, args.repeats), (30, 1000, max(3, args.repeats // 5))):
-        beliefs, obs, marginals, env = make_scene(n, m, args.related, np.random.default_rng(args.seed))
-        t_full, res = time_update(beliefs, obs, marginals, env, full, reps, args.seed)
-        t_rep, _ = time_update(beliefs, obs, marginals, env, rep, reps, args.seed)
-        k = np.mean([len(v) for v in res.neighbours.values()])
-        print(f"| {n} x {m} | {k:.1f} | {res.n_edges} | {1e3 * t_full:.2f} | {1e3 * t_rep:.2f} | {t_full / t_rep:.1f} |")
+    print(f"# one update of Algorithm 1; median (min) of the runs; C = {args.representatives}")
+    print("| layout | objects x M | K (mean Gamma, objects + rooms) | object edges | full [ms] | representative [ms] | full / rep |")
+    print("|---|---|---|---|---|---|---|")
+    for layout in ("spread", "clustered"):
+        for n, m, reps in ((13, 100, args.repeats), (30, 1000, max(3, args.repeats // 5))):
+            beliefs, obs, marginals, env = make_scene(n, m, args.related, np.random.default_rng(args.seed), layout)
+            t_full, min_full, res = time_update(beliefs, obs, marginals, env, full, reps, args.seed)
+            t_rep, min_rep, _ = time_update(beliefs, obs, marginals, env, rep, reps, args.seed)
+            k = np.mean([len(v) for v in res.neighbours.values()])
+            print(
+                f"| {layout} | {n} x {m} | {k:.1f} | {res.n_edges} | {1e3 * t_full:.2f} ({1e3 * min_full:.2f}) | "
+                f"{1e3 * t_rep:.2f} ({1e3 * min_rep:.2f}) | {t_full / t_rep:.1f} |"
+            )
 
 
 if __name__ == "__main__":

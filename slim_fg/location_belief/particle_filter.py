@@ -27,6 +27,7 @@ draw from ``rng``, so a permutation of the input permutes the output.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -69,9 +70,6 @@ __all__ = [
 
 #: The default settings (a module-level singleton: configs are frozen).
 DEFAULT_FILTER_CONFIG = ParticleFilterConfig()
-
-_RNG_PURPOSE_UPDATE = 0
-_RNG_PURPOSE_REPRESENTATIVES = 1
 
 
 class RelationBeliefs(Protocol):
@@ -169,11 +167,15 @@ class BeliefUpdate:
     n_edges: int = 0
 
 
-def _keyed_rng(base_seed: int, name: str, purpose: int) -> np.random.Generator:
-    """A generator determined by the update's seed, the entity name and a purpose code."""
-    words = np.frombuffer(hashlib.sha256(name.encode("utf-8")).digest()[:16], dtype=np.uint32)
-    seq = np.random.SeedSequence(entropy=base_seed, spawn_key=(purpose, *(int(w) for w in words)))
-    return np.random.default_rng(seq)
+@functools.lru_cache(maxsize=4096)
+def _name_key(name: str) -> tuple[int, ...]:
+    """Four 32-bit words of the name's SHA-256: a stable spawn key."""
+    return tuple(int(w) for w in np.frombuffer(hashlib.sha256(name.encode("utf-8")).digest()[:16], dtype=np.uint32))
+
+
+def _keyed_rng(base_seed: int, name: str) -> np.random.Generator:
+    """A generator determined by the update's seed and the entity name (not by the order)."""
+    return np.random.default_rng(np.random.SeedSequence(entropy=base_seed, spawn_key=_name_key(name)))
 
 
 def _entity_names(marginals: Any) -> set[str] | None:
@@ -385,17 +387,18 @@ def filter_step(
     gamma = neighbourhoods(names, sorted(rooms), marginals, ccfg.neighbour_threshold, subjects=active)
     detections = _detections_by_class(observation)
 
-    # j's t-1 particles as the context sees them: all M (full) or C representatives.
+    # One generator per object, keyed by its name; in the representative mode each object's
+    # C representatives are its generator's first draw (for every object, needed or not).
+    rngs = {n: _keyed_rng(base_seed, n) for n in names}
     weights = {n: beliefs[n].weights for n in names}
-    needed = sorted({j for nbs in gamma.values() for j, _ in nbs if j not in rooms})
     neighbour_particles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
-    for j in needed:
+    for j in names:
         bj = beliefs[j]
         if ccfg.mode == "full":
             neighbour_particles[j] = (bj.positions, weights[j])
         else:
             c = ccfg.n_representatives
-            idx = systematic_resample(weights[j], rng=_keyed_rng(base_seed, j, _RNG_PURPOSE_REPRESENTATIVES), n=c)
+            idx = systematic_resample(weights[j], rng=rngs[j], n=c)
             neighbour_particles[j] = (bj.positions[idx], np.full(c, 1.0 / c))
 
     def sources(name: str) -> tuple[list[RoomSource], list[NeighbourSource]]:
@@ -409,7 +412,6 @@ def filter_step(
         return room_src, nb_src
 
     # Steps 1-3 per object (own generator): resample, predict, reinvigorate.
-    rngs = {n: _keyed_rng(base_seed, n, _RNG_PURPOSE_UPDATE) for n in active}
     n_re = round(rcfg.fraction * m)
     n_uniform = round(rcfg.uniform_share * n_re)
     predicted = np.empty((len(active), m, 3))

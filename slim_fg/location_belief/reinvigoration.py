@@ -51,6 +51,12 @@ class NeighbourSource:
         """Source weight 1 - B(R_ij = Disjoint)."""
         return float(1.0 - self.belief[Relation.DISJOINT])
 
+    @property
+    def cumulative_weights(self) -> NDArray[np.float64]:
+        """(L,) cumulative weights for drawing anchors."""
+        result: NDArray[np.float64] = np.cumsum(self.weights)
+        return result
+
 
 @dataclass(frozen=True)
 class RoomSource:
@@ -88,26 +94,29 @@ def place_by_relation(
     s_i = np.broadcast_to(np.asarray(size_i, dtype=np.float64), (n, 3))
     s_j = np.broadcast_to(np.asarray(size_j, dtype=np.float64), (n, 3))
     h_i, h_j = s_i / 2.0, s_j / 2.0
+    xy = np.array([1.0, 1.0, 0.0])
+    # Per relation (rows In, On, Contain, Support, Proximity = state indices 0..4): the uniform
+    # half-width, the Gaussian std and the fixed offset of the placement, per axis.
+    width = np.stack([h_j, h_j * xy, h_i, h_i * xy, np.zeros_like(h_i)], axis=1)  # (n, 5, 3)
+    std = np.zeros((n, 5, 3))
+    std[:, Relation.PROXIMITY] = proximity_sigma(s_i, s_j, config)
+    shift = np.zeros((n, 5, 3))
+    shift[:, Relation.ON, 2] = h_j[:, 2] + h_i[:, 2]
+    shift[:, Relation.SUPPORT, 2] = -(h_j[:, 2] + h_i[:, 2])
+    rows = np.arange(n)
     u = rng.uniform(-1.0, 1.0, size=(n, 3))
     g = rng.normal(size=(n, 3))
-    rel = relations[:, None]
-    on, sup = rel == Relation.ON, rel == Relation.SUPPORT
-    xy = np.array([True, True, False])
-    z = ~xy
-    step = np.where(rel == Relation.IN, u * h_j, 0.0)
-    step += np.where(rel == Relation.CONTAIN, u * h_i, 0.0)
-    step += np.where(rel == Relation.PROXIMITY, g * proximity_sigma(s_i, s_j, config), 0.0)
-    step += np.where(on & xy, u * h_j, 0.0) + np.where(on & z, h_j + h_i, 0.0)
-    step += np.where(sup & xy, u * h_i, 0.0) - np.where(sup & z, h_j + h_i, 0.0)
-    result: NDArray[np.float64] = anchors + step
+    result: NDArray[np.float64] = (
+        anchors + u * width[rows, relations] + g * std[rows, relations] + shift[rows, relations]
+    )
     return result
 
 
-def _choose(weights: NDArray[np.float64], n: int, rng: np.random.Generator) -> NDArray[np.intp]:
-    """n indexes drawn with replacement by ``weights`` (normalised here)."""
-    cum = np.cumsum(weights)
-    idx: NDArray[np.intp] = np.searchsorted(cum, rng.random(n) * cum[-1], side="right").astype(np.intp)
-    return np.minimum(idx, weights.size - 1)
+def _draw_by_cumulative(cumulative: NDArray[np.float64], rng: np.random.Generator) -> NDArray[np.intp]:
+    """One index per row of ``cumulative`` (n, K) (rows: cumulative weights, last entry the total)."""
+    u = rng.random(cumulative.shape[0]) * cumulative[:, -1]
+    idx: NDArray[np.intp] = np.minimum((u[:, None] >= cumulative).sum(axis=1), cumulative.shape[1] - 1)
+    return idx
 
 
 def _draw_relational(
@@ -123,20 +132,23 @@ def _draw_relational(
         return np.empty((0, 3))
     counts = rng.multinomial(n, strengths / strengths.sum())
     parts: list[NDArray[np.float64]] = []
-    for room, count in zip(rooms, counts[: len(rooms)], strict=True):  # a loop over sources
+    for room, count in zip(rooms, counts[: len(rooms)], strict=True):  # a loop over room sources
         if count:
             parts.append(room.room.sample(int(count), rng=rng))
-    rel_all, anchor_all, size_all = [], [], []
-    for nb, count in zip(neighbours, counts[len(rooms) :], strict=True):
-        if not count:
-            continue
-        rel_all.append(_PLACEABLE[_choose(nb.belief[_PLACEABLE], int(count), rng)])
-        anchor_all.append(nb.positions[_choose(nb.weights, int(count), rng)])
-        size_all.append(np.broadcast_to(nb.size_m, (int(count), 3)))
-    if rel_all:
-        parts.append(
-            place_by_relation(np.concatenate(rel_all), np.vstack(anchor_all), size_i, np.vstack(size_all), config, rng=rng)
+    nb_counts = counts[len(rooms) :]
+    if nb_counts.sum():
+        used = [k for k, c in enumerate(nb_counts) if c]
+        src = np.repeat(np.arange(len(used)), nb_counts[used])  # source of each new particle
+        rel_cum = np.cumsum(np.stack([neighbours[k].belief[_PLACEABLE] for k in used]), axis=1)
+        relations = _PLACEABLE[_draw_by_cumulative(rel_cum[src], rng)]
+        anchors = np.vstack(
+            [
+                neighbours[k].positions[_draw_by_cumulative(np.broadcast_to(neighbours[k].cumulative_weights, (int(c), neighbours[k].weights.size)), rng)]
+                for k, c in zip(used, nb_counts[used], strict=True)
+            ]
         )
+        sizes_j = np.stack([neighbours[k].size_m for k in used])[src]
+        parts.append(place_by_relation(relations, anchors, size_i, sizes_j, config, rng=rng))
     return np.vstack(parts)
 
 
