@@ -14,7 +14,8 @@ blocks. A variable's log-belief is the scatter-sum of its incoming log-messages
 factor table with the outer product of the other positions' variable->factor messages: one
 ``(F, P) @ (P, card)`` matmul per position when the group shares one table, a batched matmul when
 it has one table per factor. New messages are normalised to sum 1 (``log_domain=False``) or
-computed by log-sum-exp from log-potentials (``log_domain=True``).
+computed by log-sum-exp from log-potentials (``log_domain=True``). (The state-major fast path
+skips the normalisation: every quantity that matters is invariant to a per-message scale.)
 
 Schedules
 ---------
@@ -289,8 +290,8 @@ def _factor_belief_change_sm(
     """As :func:`_factor_belief_change`, for state-major ``(s_k, n)`` messages."""
     tab = b.table_flat.T  # (prod(shape), 1 or n)
     worst = 0.0
-    for a in range(0, b.n, 4 * _CHUNK):
-        z = slice(a, min(a + 4 * _CHUNK, b.n))
+    for a in range(0, b.n, _CHUNK):
+        z = slice(a, min(a + _CHUNK, b.n))
         pair = []
         for qs in (q_old, q_new):
             full = qs[0][:, z]
@@ -564,6 +565,7 @@ def _run_parallel_uniform(
             consts.append((slice(rows[0][0], rows[0][1]), value.T.copy()))
             continue
         qs = [(lq if log_domain else q)[:, r0:r1] for r0, r1 in rows]
+        buf = np.empty((c, c, b.n)) if b.arity == 3 else None  # shared by the 3 positions
         for k in range(b.arity):
             others = [qs[j] for j in range(b.arity) if j != k]
             cols = slice(rows[k][0], rows[k][1])
@@ -574,8 +576,7 @@ def _run_parallel_uniform(
             elif b.shared:
                 mat = np.ascontiguousarray(b.mats[k].T)  # (c, P)
                 mat = mat / mat.max()  # scale only (see the no-normalisation note below)
-                if len(others) == 2:
-                    buf = np.empty((c, c, b.n))
+                if buf is not None:
                     ops.append(("pair", others[0][:, None, :], others[1][None, :, :], buf,
                                 buf.reshape(c * c, b.n), mat, cols))
                 else:
