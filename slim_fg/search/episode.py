@@ -341,7 +341,7 @@ def run_search(
         if path.shape[0] == 0:
             path = np.vstack([pose[:2], goal[:2]])
         step_time = travel_time_s(path, float(pose[2]), float(goal[2]), robot)
-        if elapsed + step_time > cfg.max_time_s:
+        if elapsed + step_time + robot.observation_time_s > cfg.max_time_s:  # no time to look there
             termination = "timeout"
             break
         elapsed += step_time
