@@ -358,6 +358,7 @@ def filter_step(
     environment: BeliefEnvironment = BeliefEnvironment(),
     config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
     rng: np.random.Generator,
+    neighbours: Mapping[str, Sequence[tuple[str, NDArray[np.float64]]]] | None = None,
 ) -> BeliefUpdate:
     """One update of Algorithm 1 over all objects, with diagnostics.
 
@@ -370,6 +371,9 @@ def filter_step(
     environment : rooms and free space.
     config : the model's settings.
     rng : one draw seeds the per-object generators.
+    neighbours : Gamma(i) precomputed by :func:`neighbourhoods` for these names, rooms,
+        marginals and threshold (the marginals do not change between views, so
+        :class:`LocationBelief` computes it once); None computes it here.
 
     Returns
     -------
@@ -384,7 +388,13 @@ def filter_step(
     base_seed = int(rng.integers(0, 2**63 - 1))
     active = [n for n in names if not beliefs[n].static]
     ccfg, rcfg = config.context, config.reinvigoration
-    gamma = neighbourhoods(names, sorted(rooms), marginals, ccfg.neighbour_threshold, subjects=active)
+    if neighbours is None:
+        gamma = neighbourhoods(names, sorted(rooms), marginals, ccfg.neighbour_threshold, subjects=active)
+    else:
+        missing = [n for n in active if n not in neighbours]
+        if missing:
+            raise ValueError(f"neighbours lacks Gamma(i) for {missing}; recompute it with neighbourhoods(...)")
+        gamma = {n: list(neighbours[n]) for n in active}
     detections = _detections_by_class(observation)
 
     # One generator per object, keyed by its name; in the representative mode each object's
@@ -532,11 +542,20 @@ class LocationBelief:
         self.config = config
         self.rng = rng
         self.last_update: BeliefUpdate | None = None
+        self._gamma = neighbourhoods(
+            list(self.beliefs), [r.name for r in environment.rooms], marginals, config.context.neighbour_threshold
+        )
 
     def update(self, observation: Observation | None) -> BeliefUpdate:
         """Run one update with ``observation`` and keep the new beliefs."""
         result = filter_step(
-            self.beliefs, observation, self.marginals, environment=self.environment, config=self.config, rng=self.rng
+            self.beliefs,
+            observation,
+            self.marginals,
+            environment=self.environment,
+            config=self.config,
+            rng=self.rng,
+            neighbours=self._gamma,
         )
         self.beliefs = result.beliefs
         self.last_update = result

@@ -136,17 +136,29 @@ def box_relation_masks(
     fits_ij = np.all(size_i <= size_j, axis=-1) & np.any(size_i < size_j, axis=-1)
     fits_ji = np.all(size_j <= size_i, axis=-1) & np.any(size_j < size_i, axis=-1)
     h_i, h_j = size_i / 2.0, size_j / 2.0
+    s_iz, s_jz = size_i[..., 2], size_j[..., 2]
     ax, ay, az = (np.abs(d) for d in offsets)
     dz = offsets[2]
+    shape = np.broadcast_shapes(ax.shape, fits_ij.shape)
+    none = np.zeros(shape, dtype=bool)
     in_xy_j = (ax <= h_j[..., 0]) & (ay <= h_j[..., 1])
     in_xy_i = (ax <= h_i[..., 0]) & (ay <= h_i[..., 1])
-    in_ = fits_ij & in_xy_j & (az <= h_j[..., 2])
-    contain = fits_ji & in_xy_i & (az <= h_i[..., 2]) & ~in_
-    s_iz, s_jz = size_i[..., 2], size_j[..., 2]
+    # Fitting is a property of the two sizes: In (Contain) is skipped when no pair fits. In and
+    # Contain exclude each other, as their fit conditions do.
+    in_ = fits_ij & in_xy_j & (az <= h_j[..., 2]) if fits_ij.any() else none
+    contain = fits_ji & in_xy_i & (az <= h_i[..., 2]) if fits_ji.any() else np.zeros(shape, dtype=bool)
     on_ = in_xy_j & (np.abs((dz - s_iz / 2.0) - s_jz / 2.0) <= on_tolerance_m) & (dz > 0.0)
-    on_ &= ~(in_ | contain)
     support = in_xy_i & (np.abs((0.0 - s_jz / 2.0) - (dz + s_iz / 2.0)) <= on_tolerance_m) & (dz < 0.0)
-    support &= ~(in_ | contain | on_)
+    # Precedence In > Contain > On > Support. On/Support (|d_z| >= h_iz + h_jz - tol) can meet In
+    # (|d_z| <= h_jz) only if h_iz <= tol, and Contain (|d_z| <= h_iz) only if h_jz <= tol; On
+    # (d_z > 0) and Support (d_z < 0) never meet. The masking is done only where it can matter.
+    margin = on_tolerance_m * (1.0 + 1e-9) + 1e-12
+    if fits_ij.any() and np.any(s_iz / 2.0 <= margin):
+        on_ &= ~in_
+        support &= ~in_
+    if fits_ji.any() and np.any(s_jz / 2.0 <= margin):
+        on_ &= ~contain
+        support &= ~contain
     return in_, on_, contain, support
 
 
@@ -200,11 +212,11 @@ def _pair_potential_chunk(
     half = np.maximum(np.maximum(size_i, size_j)[:, :2] / 2.0, 1e-9)
     coef = np.zeros_like(inv2)
     coef[:, :2] = 1.0 / half**2
-    near = _quadratic_distance(xi, xj, coef) <= 2.0 * (1.0 + 1e-9) + 1e-9
-    if config.disjoint_floor > 0:
-        near |= gauss >= (1.0 - config.disjoint_floor) * (1.0 - 1e-12)
+    limit = 2.0 * (1.0 + 1e-9) + 1e-9  # the ellipse through the rectangle's corners
+    stride = max(1, m // 16)  # estimate the share of candidate pairs on a subsample first
+    share = float(np.mean(_quadratic_distance(xi[:, ::stride], xj[:, ::stride], coef) <= limit))
     tol = config.predicates.on_tolerance_m
-    if near.mean() > _DENSE_SHARE:
+    if share > _DENSE_SHARE:
         d = tuple(x_i[:, :, None, a] - x_j[:, None, :, a] for a in range(3))  # 3 x (E, M, L)
         in_, on_, contain, support = box_relation_masks(
             d,  # type: ignore[arg-type]
@@ -220,6 +232,9 @@ def _pair_potential_chunk(
         pot += b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, config.disjoint_floor)
         dense: NDArray[np.float64] = np.einsum("eml,el->em", pot, w_j)
         return dense
+    near = _quadratic_distance(xi, xj, coef) <= limit
+    if config.disjoint_floor > 0:
+        near |= gauss >= (1.0 - config.disjoint_floor) * (1.0 - 1e-12)
     out = b_d[:, None] * w_j.sum(axis=1)[:, None] + (b_p - b_d)[:, None] * np.einsum("eml,el->em", gauss, w_j)
     candidates = np.flatnonzero(near)
     if candidates.size:
