@@ -40,7 +40,9 @@ of the optimised pose (the caller's region test, e.g. the ray-cast detector; the
 :class:`~slim_fg.view_planning.geometry.SensorGeometry` if none is given).
 
 Python custom factors hold the GIL and cost a Python call per linearisation, so candidates are
-few (components x ``n_candidates``) and iterations capped (``max_iterations``).
+few (components x ``n_candidates``), iterations capped (``max_iterations``, tolerances 1e-2
+relative / 1e-3 absolute), and candidates whose residuals are all zero at the start (free, in
+range and view, looking at the mean) skip the solver.
 """
 
 from __future__ import annotations
