@@ -158,3 +158,17 @@ def test_cli_exit_2_on_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[s
                  str(out)]) == 2
     assert main(["fg", "solve", str(tmp_path / "missing.fg"), "--out", str(out)]) == 2
     assert not out.exists()
+
+
+def test_fast_and_line_aware_fg_parsers_agree() -> None:
+    """read_fg parses well-formed files from one numeric array and falls back to the
+    line-aware parser (which names lines in errors) otherwise; both give the same graph."""
+    from slim_fg.relation_graph.fileio import _fast_fg, _slow_fg
+
+    for name in ("slim_N5.fg", "slim_N8.fg.gz"):
+        fast = _fast_fg(DATA / name)
+        slow = _slow_fg(DATA / name)
+        assert fast is not None
+        assert fast[0] == slow[0] and fast[2] == slow[2]
+        for a, b in zip(fast[1], slow[1]):
+            np.testing.assert_array_equal(a, b)

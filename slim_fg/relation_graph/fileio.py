@@ -18,6 +18,7 @@ from __future__ import annotations
 import gzip
 import itertools
 import os
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
@@ -122,6 +123,87 @@ def read_fg(path: PathLike) -> CompiledFactorGraph:
     FactorGraphError
         Malformed file (message names file and line), or inconsistent cardinalities.
     """
+    parsed = _fast_fg(path)
+    if parsed is None:  # not plain numbers or not well formed: the line-aware parser explains
+        parsed = _slow_fg(path)
+    scopes, tables, card_of = parsed
+    order = sorted(card_of)
+    index = {lab: i for i, lab in enumerate(order)}
+    try:
+        return CompiledFactorGraph.from_arrays(
+            [str(lab) for lab in order], [card_of[lab] for lab in order],
+            [[index[lab] for lab in sc] for sc in scopes], tables,
+        )
+    except FactorGraphError as exc:
+        raise FactorGraphError(f"{path}: {exc}") from None
+
+
+_FgParse = tuple[list[list[int]], list[NDArray[np.float64]], dict[int, int]]
+
+
+def _numbers(text: str) -> NDArray[np.float64] | None:
+    """All whitespace-separated numbers of ``text`` (C speed), or None if any token is not one."""
+    if "#" in text:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        try:
+            return np.fromstring(text, dtype=np.float64, sep=" ")  # text mode is not deprecated
+        except (DeprecationWarning, ValueError):
+            return None
+
+
+def _fast_fg(path: PathLike) -> _FgParse | None:
+    """Parse a well-formed .fg file from one numeric array; None to fall back to the slow path."""
+    with open_text(path) as handle:
+        a = _numbers(handle.read())
+    if a is None or a.size == 0:
+        return None
+    scopes: list[list[int]] = []
+    tables: list[NDArray[np.float64]] = []
+    card_of: dict[int, int] = {}
+    n_total = a.size
+    n_factors = float(a[0])
+    if n_factors != int(n_factors) or n_factors < 0:
+        return None
+    p = 1
+    for _ in range(int(n_factors)):
+        if p >= n_total:
+            return None
+        n = float(a[p])
+        if n != int(n) or n < 1:
+            return None
+        n = int(n)
+        head = a[p + 1:p + 2 + 2 * n].tolist()  # labels, cards, nnz
+        if len(head) != 2 * n + 1 or any(x != int(x) for x in head):
+            return None
+        labels = [int(x) for x in head[:n]]
+        cards = [int(x) for x in head[n:2 * n]]
+        nnz = int(head[2 * n])
+        if min(labels) < 0 or min(cards) < 1 or nnz < 0 or len(set(labels)) != n:
+            return None
+        if any(card_of.setdefault(lab, c) != c for lab, c in zip(labels, cards)):
+            return None
+        p += 2 + 2 * n
+        if p + 2 * nnz > n_total:
+            return None
+        ent = a[p:p + 2 * nnz].reshape(nnz, 2)
+        p += 2 * nnz
+        size = int(np.prod(cards))
+        idx = ent[:, 0].astype(np.int64)
+        if nnz and (idx.min() < 0 or idx.max() >= size or not np.array_equal(idx, ent[:, 0])):
+            return None
+        flat = np.zeros(size)
+        flat[idx] = ent[:, 1]
+        scopes.append(labels)
+        tables.append(flat.reshape(cards, order="F"))
+    if p != n_total:
+        return None
+    return scopes, tables, card_of
+
+
+def _slow_fg(path: PathLike) -> _FgParse:
+    """Token-by-token .fg parser whose errors name the line."""
     scopes: list[list[int]] = []
     tables: list[NDArray[np.float64]] = []
     card_of: dict[int, int] = {}
@@ -152,15 +234,7 @@ def read_fg(path: PathLike) -> CompiledFactorGraph:
             tables.append(flat.reshape(cards, order="F"))
         if tok._fill():
             raise tok.error(f"unexpected text after the {n_factors} factors: {tok.pending[-1]!r}")
-    order = sorted(card_of)
-    index = {lab: i for i, lab in enumerate(order)}
-    try:
-        return CompiledFactorGraph.from_arrays(
-            [str(lab) for lab in order], [card_of[lab] for lab in order],
-            [[index[lab] for lab in sc] for sc in scopes], tables,
-        )
-    except FactorGraphError as exc:
-        raise FactorGraphError(f"{path}: {exc}") from None
+    return scopes, tables, card_of
 
 
 def _fg_labels(graph: CompiledFactorGraph) -> list[int]:
