@@ -154,6 +154,11 @@ def main() -> int:
     parser.add_argument("--method", choices=["hybrid", "direct"], default="hybrid")
     parser.add_argument("--criterion", choices=["bic", "bayesian"], default="bic")
     parser.add_argument("--max-components", type=int, default=4, help="GMMConfig.max_components")
+    parser.add_argument(
+        "--all-gmms",
+        action="store_true",
+        help="with --method direct, fit the landmarks' GMMs too (U_DS does not use them)",
+    )
     parser.add_argument("--synthetic", action="store_true", help="use the hand-made SDF world")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
@@ -200,6 +205,7 @@ def main() -> int:
         gmms: dict[str, LocationGMM] = {
             name: fit_location_gmm(pos, np.zeros(len(pos)), gmm_config, rng=step_rng)
             for name, pos in particles.items()
+            if name == world.target or args.method == "hybrid" or args.all_gmms
         }
         t1 = time.perf_counter()
         c1 = time.process_time()
@@ -234,11 +240,12 @@ def main() -> int:
     print(
         f"{args.steps} steps, method {args.method}, GMM criterion {args.criterion} "
         f"(max {args.max_components} components), "
+        f"{'13' if args.method == 'hybrid' or args.all_gmms else '1'} GMM fits per step, "
         f"13 objects x {N_PARTICLES} particles"
     )
     print(
         f"candidates per step: median {int(np.median(n_cands))}, feasible {int(np.median(n_feasible))};"
-        f" GMM components over all 13 objects: median {int(np.median(n_components))}"
+        f" GMM components over the fitted objects: median {int(np.median(n_components))}"
     )
     print(f"{'stage':<14}{'median ms':>11}{'p90 ms':>9}")
     for stage in stages:
