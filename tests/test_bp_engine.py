@@ -104,7 +104,7 @@ def test_n5_bp_against_exact(reference: dict) -> None:
     np.testing.assert_allclose(np.array(pgmpy_marginals(graph)), exact, atol=1e-10)
 
 
-@pytest.mark.parametrize("n", [5, 6, 7, 8, 13, 20])
+@pytest.mark.parametrize("n", [5, 6, 7, 8, 13, 20, 30])
 def test_parity_with_libdai_damped_parallel(reference: dict, n: int) -> None:
     ref = reference[str(n)]["BP_PARALL_damp0.5"]
     graph = read_fg(_graph_path(n))
@@ -123,7 +123,7 @@ def test_parity_log_domain_and_generic_path(reference: dict) -> None:
     np.testing.assert_allclose(res.stacked(), ref, atol=1e-6, rtol=0)
 
 
-@pytest.mark.parametrize("n", [5, 6, 7, 8, 13, 20])
+@pytest.mark.parametrize("n", [5, 6, 7, 8, 13, 20, 30])
 def test_sequential_converges_and_its_fixed_point(reference: dict, n: int) -> None:
     graph = read_fg(_graph_path(n))
     res = run_loopy_bp(graph, BPConfig(schedule="sequential", damping=0.0))
@@ -131,8 +131,8 @@ def test_sequential_converges_and_its_fixed_point(reference: dict, n: int) -> No
     ref = np.array(reference[str(n)]["BP_PARALL_damp0.5"]["marginals"])
     gap = float(np.abs(res.stacked() - ref).max())
     # documented in docs/bp_engine.md: same fixed point as libDAI's reference for N = 5, 6, 8,
-    # 13; another one (the one BP reaches when unaries act first, as evidence) for N = 7, 20
-    if n in (7, 20):
+    # 13; another one (the one BP reaches when unaries act first, as evidence) for N = 7, 20, 30
+    if n in (7, 20, 30):
         assert gap > 0.5
     else:
         assert gap < 1e-6
