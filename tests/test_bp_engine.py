@@ -166,9 +166,19 @@ def test_config_validation(kwargs: dict, match: str) -> None:
         BPConfig(**kwargs)
 
 
-def test_run_rejects_pgmpy_model() -> None:
-    with pytest.raises(FactorGraphError, match="from_pgmpy"):
-        run_loopy_bp(object())  # type: ignore[arg-type]
+def test_run_accepts_pgmpy_model_and_rejects_others() -> None:
+    graph = random_tree_graph(np.random.default_rng(4), 5, [2, 3, 2, 3, 2])
+    direct = run_loopy_bp(graph)
+    via_pgmpy = run_loopy_bp(graph.to_pgmpy())
+    assert via_pgmpy.variable_names == direct.variable_names == ("x0", "x1", "x2", "x3", "x4")
+    for a, b in zip(direct.marginals, via_pgmpy.marginals):
+        np.testing.assert_allclose(a, b, atol=1e-14)
+    np.testing.assert_array_equal(direct.marginal("x3"), direct.marginals[3])
+    assert set(direct.as_dict()) == set(direct.variable_names)
+    with pytest.raises(KeyError, match="no variable 'y'"):
+        direct.marginal("y")
+    with pytest.raises(FactorGraphError, match="CompiledFactorGraph or a pgmpy FactorGraph"):
+        run_loopy_bp(object())
 
 
 def _loopy_mixed_graph(rng: np.random.Generator, card: int) -> CompiledFactorGraph:

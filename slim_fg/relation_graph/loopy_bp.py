@@ -140,6 +140,11 @@ class BPResult:
         The settings used.
     n_colours : int
         Colour classes per sweep (sequential schedule; 1 for parallel).
+    change_history : tuple of float
+        The belief change after each iteration (factor beliefs included only where the variable
+        beliefs had met ``tol``).
+    variable_names : tuple of str
+        Label of each variable, in the order of ``marginals``.
     """
 
     marginals: tuple[NDArray[np.float64], ...]
@@ -149,6 +154,25 @@ class BPResult:
     config: BPConfig
     n_colours: int = 1
     change_history: tuple[float, ...] = field(default=(), repr=False)
+    variable_names: tuple[str, ...] = field(default=(), repr=False)
+
+    def marginal(self, name: str) -> NDArray[np.float64]:
+        """Marginal of the variable labelled ``name``.
+
+        Raises
+        ------
+        KeyError
+            If no variable has that label (the message lists a few valid ones).
+        """
+        try:
+            return self.marginals[self.variable_names.index(name)]
+        except ValueError:
+            shown = ", ".join(self.variable_names[:8])
+            raise KeyError(f"no variable {name!r}; variables are {shown}, ...") from None
+
+    def as_dict(self) -> dict[str, NDArray[np.float64]]:
+        """Marginals keyed by variable label."""
+        return dict(zip(self.variable_names, self.marginals))
 
     def stacked(self) -> NDArray[np.float64]:
         """Marginals as one ``(V, k)`` array; all variables must have ``k`` states."""
@@ -410,13 +434,14 @@ class _Engine:
         return worst
 
 
-def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> BPResult:
+def run_loopy_bp(graph: CompiledFactorGraph | Any, config: BPConfig | None = None) -> BPResult:
     """Sum-product loopy BP; see the module docstring for schedules and the stopping rule.
 
     Parameters
     ----------
-    graph : CompiledFactorGraph
-        The model.
+    graph : CompiledFactorGraph or pgmpy FactorGraph
+        The model; a pgmpy ``FactorGraph`` is compiled first with
+        :meth:`CompiledFactorGraph.from_pgmpy` (compile once yourself to run BP repeatedly).
     config : BPConfig, optional
         Settings; default ``BPConfig()``: parallel, damping 0.5, tol 1e-9, 1000 iterations
         (libDAI's damped PARALL; converges on every SLiM benchmark graph).
@@ -434,10 +459,14 @@ def run_loopy_bp(graph: CompiledFactorGraph, config: BPConfig | None = None) -> 
     if config is None:
         config = BPConfig()
     if not isinstance(graph, CompiledFactorGraph):
-        raise FactorGraphError(
-            f"run_loopy_bp needs a CompiledFactorGraph, got {type(graph).__name__}; use "
-            "CompiledFactorGraph.from_pgmpy(model) for a pgmpy FactorGraph"
-        )
+        from pgmpy.models import FactorGraph
+
+        if not isinstance(graph, FactorGraph):
+            raise FactorGraphError(
+                f"run_loopy_bp needs a CompiledFactorGraph or a pgmpy FactorGraph, got "
+                f"{type(graph).__name__}"
+            )
+        graph = CompiledFactorGraph.from_pgmpy(graph)
     with _blas_threads(config.blas_threads):
         return _run(graph, config)
 
@@ -477,7 +506,7 @@ def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
     )
     _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
     return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
-                    tuple(history))
+                    tuple(history), graph.variable_names)
 
 
 def _run_generic(
