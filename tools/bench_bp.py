@@ -42,6 +42,7 @@ from slim_fg.relation_graph.compiled import CompiledFactorGraph  # noqa: E402
 from slim_fg.relation_graph.loopy_bp import PARITY_CONFIG, BPConfig, run_loopy_bp  # noqa: E402
 
 TABLE = ROOT / "tests" / "data" / "bp" / "consistency_table.json"
+LOCAL_REF = ROOT / "tests" / "data" / "bp" / "libdai_reference.json"
 DEFAULT_RESULTS = ROOT.parent / "shared" / "bench" / "bp" / "results"
 
 #: libDAI init+run medians [s] and iterations (bench/bp README); NC = not converged.
@@ -91,6 +92,10 @@ def libdai_numbers(n: int, results: Path | None) -> tuple[dict, dict | None]:
                 numbers[key.removeprefix("BP_")] = (
                     m["run_s_median"], m["iterations"] if m["converged"] else None)
         ref = methods.get("BP_PARALL_damp0.5", {}).get("marginals")
+    elif LOCAL_REF.exists():  # the trimmed copy the tests use (N <= 30)
+        local = json.loads(LOCAL_REF.read_text()).get(str(n))
+        if local is not None:
+            ref = dict(zip(local["var_names"], local["BP_PARALL_damp0.5"]["marginals"]))
     return numbers, ref
 
 
