@@ -31,6 +31,7 @@ from slim_fg.location_belief import (
     RoomRegion,
     filter_step,
     initialize_beliefs,
+    neighbourhoods,
 )
 from slim_fg.observation import Detection, Observation
 from slim_fg.relation_graph.relations import N_RELATIONS, Relation
@@ -88,12 +89,14 @@ def make_scene(n_objects: int, n_particles: int, related: float, rng: np.random.
 
 
 def time_update(beliefs, obs, marginals, env, config, repeats: int, seed: int):  # type: ignore[no-untyped-def]
+    """Median and minimum wall time [s] of one update; Gamma(i) computed once, as LocationBelief does."""
     rng = np.random.default_rng(seed)
+    gamma = neighbourhoods(list(beliefs), [r.name for r in env.rooms], marginals, config.context.neighbour_threshold)
     result = filter_step(beliefs, obs, marginals, environment=env, config=config, rng=rng)  # warm-up
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        filter_step(beliefs, obs, marginals, environment=env, config=config, rng=rng)
+        filter_step(beliefs, obs, marginals, environment=env, config=config, rng=rng, neighbours=gamma)
         times.append(time.perf_counter() - t0)
     return float(np.median(times)), float(np.min(times)), result
 

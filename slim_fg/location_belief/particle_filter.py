@@ -494,7 +494,7 @@ def filter_step(
             ess[name] = b.effective_sample_size()
             continue
         r = rows_of[name]
-        new[name] = b.with_particles(predicted[r], logw[r] - totals[r])
+        new[name] = b._with_normalised(predicted[r], logw[r] - totals[r])
         ess[name] = new[name].effective_sample_size()
     return BeliefUpdate(
         beliefs=new,

@@ -150,6 +150,14 @@ class ObjectParticles:
         """A copy with new particles (weights normalised), same spec and static flag."""
         return replace(self, positions=np.asarray(positions, dtype=np.float64), log_weights=np.asarray(log_weights, dtype=np.float64))
 
+    def _with_normalised(self, positions: NDArray[np.float64], log_weights: NDArray[np.float64]) -> ObjectParticles:
+        """Like :meth:`with_particles` for the filter's own output (finite (M, 3) positions and
+        log weights already normalised), without re-checking them."""
+        new = object.__new__(ObjectParticles)
+        for name, value in (("spec", self.spec), ("positions", positions), ("log_weights", log_weights), ("static", self.static)):
+            object.__setattr__(new, name, value)
+        return new
+
     # -- summaries --------------------------------------------------------------------------
     def mean(self) -> NDArray[np.float64]:
         """(3,) weighted mean position [m]."""
@@ -214,8 +222,12 @@ class RoomRegion:
         if not self.z_max > self.z_min:
             raise ValueError(f"RoomRegion({self.name!r}): z_max must exceed z_min, got {self.z_min}, {self.z_max}")
         object.__setattr__(self, "polygon", poly)
-        # Edge end points for the crossing test, computed once.
+        # Edge end points for the crossing test, computed once; axis-aligned rectangles are
+        # sampled without rejection.
         object.__setattr__(self, "_edges", (poly[:, 0], poly[:, 1], np.roll(poly[:, 0], -1), np.roll(poly[:, 1], -1)))
+        rectangle = poly.shape[0] == 4 and np.unique(poly[:, 0]).size == 2 and np.unique(poly[:, 1]).size == 2
+        rectangle = rectangle and bool(np.all((np.diff(np.vstack([poly, poly[:1]]), axis=0) == 0).sum(axis=1) == 1))
+        object.__setattr__(self, "_is_rectangle", rectangle)
 
     @classmethod
     def from_box(cls, name: str, class_name: str, lower: ArrayLike, upper: ArrayLike) -> RoomRegion:
@@ -259,6 +271,9 @@ class RoomRegion:
     def sample(self, n: int, *, rng: np.random.Generator) -> NDArray[np.float64]:
         """(n, 3) points uniform in the room (rejection from the bounding box)."""
         lo, hi = self.bounds
+        if self._is_rectangle:  # type: ignore[attr-defined]
+            rect: NDArray[np.float64] = rng.uniform(lo, hi, size=(n, 3))
+            return rect
         out = np.empty((0, 3))
         for _ in range(64):  # iterations, not particles: a convex room accepts most draws
             need = n - out.shape[0]
