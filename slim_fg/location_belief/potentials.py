@@ -196,26 +196,28 @@ def _pair_potential_chunk(
     The Proximity Gaussian g comes from a quadratic form (one matmul per edge). Where no box
     predicate can hold and g < 1 - disjoint_floor, the pair potential is
     ``B_D (1 - g) + B_P g = B_D + (B_P - B_D) g``, linear in g, so its sum over l is one
-    matrix-vector product. The candidate pairs where a box predicate may hold (|d_x|, |d_y|
-    within the larger half sizes, tested with the ellipse through that rectangle's corners) or
-    where the floor is active are recomputed exactly with :func:`box_relation_masks`: on their
-    own when they are few, or for the whole chunk when they are many (clustered scenes).
+    matrix-vector product. The candidate pairs where a box predicate may hold (inside the
+    Gaussian's ellipsoid through the corners of the box that bounds all four predicates) or where
+    the floor is active are recomputed exactly with :func:`box_relation_masks`: on their own
+    when they are few, or for the whole chunk when they are many (clustered scenes).
     """
     m = x_i.shape[1]
     centre = x_j.mean(axis=1, keepdims=True)  # conditioning of the expansion
     xi, xj = x_i - centre, x_j - centre
     inv2 = 0.5 / proximity_sigma(size_i, size_j, config) ** 2  # (E, 3)
-    gauss = _quadratic_distance(xi, xj, inv2)
-    np.negative(gauss, out=gauss)
-    np.exp(gauss, out=gauss)
+    q = _quadratic_distance(xi, xj, inv2)  # g = exp(-q)
     b_p, b_d = belief[:, Relation.PROXIMITY], belief[:, Relation.DISJOINT]
-    half = np.maximum(np.maximum(size_i, size_j)[:, :2] / 2.0, 1e-9)
-    coef = np.zeros_like(inv2)
-    coef[:, :2] = 1.0 / half**2
-    limit = 2.0 * (1.0 + 1e-9) + 1e-9  # the ellipse through the rectangle's corners
-    stride = max(1, m // 16)  # estimate the share of candidate pairs on a subsample first
-    share = float(np.mean(_quadratic_distance(xi[:, ::stride], xj[:, ::stride], coef) <= limit))
     tol = config.predicates.on_tolerance_m
+    # Every box predicate needs |d_x| <= H_x, |d_y| <= H_y, |d_z| <= H_z with H the larger half
+    # size in x/y and h_i,z + h_j,z + tol in z; on that box q <= sum_a inv2_a H_a^2 (its corner).
+    # The Disjoint floor is active where g >= 1 - floor, i.e. q <= -log(1 - floor).
+    big = np.maximum(size_i, size_j) / 2.0
+    big[:, 2] = (size_i[:, 2] + size_j[:, 2]) / 2.0 + tol
+    q_floor = -np.log1p(-min(config.disjoint_floor, 1.0 - 1e-12)) if config.disjoint_floor > 0 else -1.0
+    limit = (np.maximum(np.sum(inv2 * big * big, axis=1), q_floor) * (1.0 + 1e-9) + 1e-12)[:, None, None]
+    stride = max(1, m // 16)  # estimate the share of candidate pairs on a subsample first
+    share = float(np.mean(q[:, ::stride, ::stride] <= limit))
+    gauss = np.exp(np.negative(q, out=q), out=q)
     if share > _DENSE_SHARE:
         d = tuple(x_i[:, :, None, a] - x_j[:, None, :, a] for a in range(3))  # 3 x (E, M, L)
         in_, on_, contain, support = box_relation_masks(
@@ -232,9 +234,7 @@ def _pair_potential_chunk(
         pot += b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, config.disjoint_floor)
         dense: NDArray[np.float64] = np.einsum("eml,el->em", pot, w_j)
         return dense
-    near = _quadratic_distance(xi, xj, coef) <= limit
-    if config.disjoint_floor > 0:
-        near |= gauss >= (1.0 - config.disjoint_floor) * (1.0 - 1e-12)
+    near = gauss >= np.exp(-limit)  # q <= limit
     out = b_d[:, None] * w_j.sum(axis=1)[:, None] + (b_p - b_d)[:, None] * np.einsum("eml,el->em", gauss, w_j)
     candidates = np.flatnonzero(near)
     if candidates.size:
