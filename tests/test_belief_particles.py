@@ -64,6 +64,16 @@ def test_room_polygon_contains_l_shape() -> None:
     assert room.contains(samples).all()
 
 
+def test_rectangle_room_fast_path_matches_polygon_test() -> None:
+    rect = RoomRegion.from_box("k", "kitchen", (0, 0, 0), (4, 3, 2.5))
+    # The same rectangle with a redundant vertex is tested by the general crossing rule.
+    poly = RoomRegion("k", "kitchen", np.array([[0, 0], [2, 0], [4, 0], [4, 3], [0, 3]]), 0.0, 2.5)
+    assert rect._is_rectangle and not poly._is_rectangle  # type: ignore[attr-defined]
+    pts = np.random.default_rng(0).uniform((-1, -1, -1), (5, 4, 3), size=(2000, 3))
+    assert_array_equal(rect.contains(pts), poly.contains(pts))
+    assert rect.contains(rect.sample(300, rng=np.random.default_rng(1))).all()
+
+
 def test_room_from_scene_like_object() -> None:
     class SceneRoom:
         id = "kitchen_1"

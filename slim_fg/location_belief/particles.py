@@ -256,8 +256,13 @@ class RoomRegion:
         return lo, hi
 
     def contains(self, points: NDArray[np.float64]) -> NDArray[np.bool_]:
-        """Bool (n,): point in the footprint (even-odd crossing rule) and z_min <= z <= z_max."""
+        """Bool (n,): point in the footprint (even-odd crossing rule; closed bounds for an
+        axis-aligned rectangle) and z_min <= z <= z_max."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self._is_rectangle:  # type: ignore[attr-defined]
+            lo, hi = self.bounds
+            box: NDArray[np.bool_] = np.all((pts >= lo) & (pts <= hi), axis=1)
+            return box
         x, y = pts[:, 0:1], pts[:, 1:2]
         x0, y0, x1, y1 = self._edges  # type: ignore[attr-defined]
         straddles = (y0 > y) != (y1 > y)  # (n, k): edge crosses the horizontal line through the point
