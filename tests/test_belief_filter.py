@@ -302,3 +302,27 @@ def test_input_errors() -> None:
         update_beliefs(beliefs, None, bad, rng=np.random.default_rng(0))
     with pytest.raises(ValueError, match="both by an object and a room"):
         update_beliefs(beliefs, None, None, environment=replace(ENV, rooms=(RoomRegion.from_box("cup", "kitchen", (0, 0, 0), (1, 1, 1)),)), rng=np.random.default_rng(0))
+
+
+def test_marginals_with_entity_objects_limit_the_queried_pairs() -> None:
+    """``RelationMarginals.entities`` holds Entity objects (with ``.name``); unlisted names get no edges."""
+
+    class Entity:
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+    class Marginals:
+        entities = (Entity("cup"), Entity("table"))
+
+        def __init__(self) -> None:
+            self.queried: list[tuple[str, str]] = []
+
+        def belief(self, subject: str, obj: str) -> np.ndarray:
+            self.queried.append((subject, obj))
+            return CUP_ON_TABLE.belief(subject, obj)
+
+    marg = Marginals()
+    beliefs = _four_objects(0)
+    result = filter_step(beliefs, None, marg, environment=ENV, rng=np.random.default_rng(0))
+    assert sorted(marg.queried) == [("cup", "table"), ("table", "cup")]
+    assert result.neighbours == {"table": ("cup",), "cup": ("table",), "cup_2": (), "laptop": ()}
