@@ -443,15 +443,17 @@ class RobotConfig:
     height_m : obstacles whose bottom lies below this height block the base [m].
     max_speed_mps : top linear speed [m/s].
     max_turn_rate_radps : top turn rate [rad/s].
-    observation_time_s : time one look costs (stop, settle, detect) [s], added per view. 2 s is
-        our choice: the paper reports search times but not this constant.
+    observation_time_s : time one look costs (stop, settle, detect) [s], added per observation.
+        10 s, calibrated on the paper's Table I: for every method and target,
+        (search time - path length / 1 m/s) / views is 12-17 s, of which turning at 1.7 rad/s
+        takes about 2 s; the rest is the look itself.
     """
 
     radius_m: float = 0.3
     height_m: float = 1.2
     max_speed_mps: float = 1.0
     max_turn_rate_radps: float = 1.7
-    observation_time_s: float = 2.0
+    observation_time_s: float = 10.0
 
     def __post_init__(self) -> None:
         for name in ("radius_m", "height_m", "max_speed_mps", "max_turn_rate_radps"):

@@ -32,12 +32,27 @@ from slim_fg.location_belief import (
 from slim_fg.location_gmm import GMMConfig, LocationGMM, fit_location_gmm
 from slim_fg.observation import Detection, Observation
 from slim_fg.relation_graph.relations import Relation
+from slim_fg.scene.navigation import DistanceField
 from slim_fg.search.methods import SearchMethod
 from slim_fg.search.world import SearchWorld
+from slim_fg.sim.detector import camera_pose
 from slim_fg.view_planning.geometry import SensorGeometry
 from slim_fg.view_planning.next_view import PlannerConfig, ViewChoice, select_next_view
 
 logger = logging.getLogger(__name__)
+
+#: Largest head tilt [rad] (positive looks down); the Fetch head tilts further, 0.8 rad suffices
+#: to see a table top from 0.6 m.
+MAX_PITCH_RAD = 0.8
+
+
+def look_at_pitch(
+    camera_xy: NDArray[np.float64], camera_height_m: float, point: NDArray[np.float64]
+) -> float:
+    """Tilt [rad] (positive down) that points a camera at ``camera_xy`` toward a 3-D point."""
+    horizontal = float(np.linalg.norm(np.asarray(point[:2]) - np.asarray(camera_xy[:2])))
+    pitch = float(np.arctan2(camera_height_m - float(point[2]), max(horizontal, 1e-6)))
+    return float(np.clip(pitch, -MAX_PITCH_RAD, MAX_PITCH_RAD))
 
 
 @dataclass(frozen=True)
@@ -57,6 +72,7 @@ class AgentConfig:
         add at most beta * threshold and their GMMs are not worth fitting.
     planner : candidate circle, gtsam optimisation and utility weights (alpha, beta, sigma); its
         sensor geometry is replaced by the scene's for the target's size class.
+    tilt_camera : tilt the head toward the chosen component's mean (else a level camera).
     found_radius_m : a target detection is confirmed when at least ``found_mass`` of the target
         belief lies within this distance of it after the update [m].
     found_mass : see ``found_radius_m``.
@@ -72,6 +88,7 @@ class AgentConfig:
     )
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     cooccurrence_threshold: float = 0.2
+    tilt_camera: bool = True
     found_radius_m: float = 0.5
     found_mass: float = 0.5
     converged_std_m: float = 0.15
@@ -143,6 +160,7 @@ class SearchAgent:
         self.environment = world.environment()
         self.class_of = {o.name: o.class_name for o in (target, *self.landmarks)}
         self.last_update: BeliefUpdate | None = None
+        self.last_distances: DistanceField | None = None
         self._quiet_converged_views = 0
 
     @classmethod
@@ -286,7 +304,8 @@ class SearchAgent:
             }
             cooccur = {n: cooccur[n] for n in landmark_gmms}
         distances = self.world.navigation.distances_from(robot)
-        return select_next_view(
+        self.last_distances = distances
+        choice = select_next_view(
             target_gmm,
             landmark_gmms,
             cooccur,
@@ -299,3 +318,11 @@ class SearchAgent:
             method=self.method.utility,
             rng=self.rng,
         )
+        # The planner optimises (x, y, yaw) with a level camera; the head then tilts toward the
+        # chosen component's mean (eq. 5's view direction v points at x_n in 3-D).
+        height = float(self.world.scene.sensor.camera_height_m)
+        x, y, yaw = (float(v) for v in choice.pose_xyyaw)
+        pitch = 0.0
+        if self.config.tilt_camera:
+            pitch = look_at_pitch(choice.pose_xyyaw[:2], height, target_gmm.means[choice.component])
+        return replace(choice, T_world_camera=camera_pose(x, y, yaw, height, pitch))

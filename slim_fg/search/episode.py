@@ -37,12 +37,11 @@ from slim_fg.relation_graph.build import Entity
 from slim_fg.relation_graph.marginals import RelationMarginals, infer_relation_marginals
 from slim_fg.scene.model import Scene, SceneObject
 from slim_fg.scene.navigation import path_length_m, travel_time_s
-from slim_fg.search.agent import AgentConfig, SearchAgent
+from slim_fg.search.agent import AgentConfig, SearchAgent, look_at_pitch
 from slim_fg.search.methods import SearchMethod, get_method
 from slim_fg.search.world import SearchWorld, WorldConfig
 from slim_fg.seeding import make_rng
-from slim_fg.sim.detector import Detector
-from slim_fg.view_planning.geometry import camera_poses
+from slim_fg.sim.detector import Detector, camera_pose
 from slim_fg.view_planning.next_view import NoFeasibleViewError
 from slim_fg.vocabulary import load_vocabulary
 
@@ -235,7 +234,7 @@ def oracle_path_length(
     height = float(scene.sensor.camera_height_m)
     for k in order[:4000]:  # sorted by path length; stops at the first pose that sees the target
         yaw = float(np.arctan2(centre[1] - xy[k, 1], centre[0] - xy[k, 0]))
-        T = camera_poses(np.array([xy[k, 0], xy[k, 1], yaw]), height)
+        T = camera_pose(xy[k, 0], xy[k, 1], yaw, height, look_at_pitch(xy[k], height, centre))
         if detector.detectable(T)[index]:
             return float(dist[k])
     return float("inf")
@@ -302,9 +301,10 @@ def run_search(
     found: str | None = None
     success = False
     snapshots: list[BeliefSnapshot] = []
+    T_view = camera_pose(float(pose[0]), float(pose[1]), float(pose[2]), height)
 
     while True:
-        observation = detector.observe(camera_poses(pose, height), rng=rng_sensor)
+        observation = detector.observe(T_view, rng=rng_sensor)
         elapsed += robot.observation_time_s
         confirmed = agent.observe(observation)
         if cfg.record_beliefs:
@@ -326,17 +326,21 @@ def run_search(
             termination = "max-views"
             break
         t_plan = time.perf_counter()
+        agent.last_distances = None
         try:
             choice = agent.next_view(pose[:2])
-            goal = choice.pose_xyyaw
+            goal, T_next = choice.pose_xyyaw, choice.T_world_camera
         except NoFeasibleViewError:
             logger.info("no feasible view; turning on the spot")
             goal = pose + np.array([0.0, 0.0, scene.sensor.hfov_rad])
+            T_next = camera_pose(float(goal[0]), float(goal[1]), float(goal[2]), height)
         planning_s += time.perf_counter() - t_plan
         try:
-            path = world.navigation.distances_from(pose[:2]).path_to(goal[:2])
+            distances = agent.last_distances or world.navigation.distances_from(pose[:2])
+            path = distances.path_to(goal[:2])
         except SceneError:  # the goal is cut off (a planner fallback pose): stay
             goal = pose.copy()
+            T_next = T_view
             path = np.vstack([pose[:2], pose[:2]])
         if path.shape[0] == 0:
             path = np.vstack([pose[:2], goal[:2]])
@@ -349,6 +353,7 @@ def run_search(
         for waypoint in path[1:-1]:
             trajectory.append([float(waypoint[0]), float(waypoint[1]), float(goal[2])])
         pose = np.asarray(goal, dtype=np.float64).copy()
+        T_view = T_next
         trajectory.append([float(v) for v in pose])
         view_poses.append([float(v) for v in pose])
         views += 1
