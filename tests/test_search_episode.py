@@ -72,8 +72,9 @@ def test_episode_finds_the_cup_with_context(world, method):
     assert log.trajectory[0] == [1.0, 2.0, 0.0]
     traj = np.asarray(log.trajectory)[:, :2]
     assert path_length_m(traj) == pytest.approx(log.path_length_m, rel=1e-6, abs=1e-6)
-    # Time: at least driving at 1 m/s plus 2 s per observation (views + the look at the start).
-    assert log.search_time_s >= log.path_length_m / 1.0 + 2.0 * (log.views + 1) - 1e-9
+    # Time: at least driving at 1 m/s plus one look per observation (views + the start).
+    look = scene.robot.observation_time_s
+    assert log.search_time_s >= log.path_length_m / 1.0 + look * (log.views + 1) - 1e-9
     assert log.search_time_s <= 300.0
     assert len(log.view_poses) == log.views
     # Every view pose is collision-free.
@@ -98,9 +99,9 @@ def test_time_limit_ends_the_search(world):
     scene, search_world = world
     log = run_search(
         scene, search_world, "cup", "uds", None, seed=0, placement=1,
-        config=EpisodeConfig(max_time_s=6.0),
+        config=EpisodeConfig(max_time_s=25.0),
     )
-    assert log.search_time_s <= 6.0 + 1e-9
+    assert log.search_time_s <= 25.0 + 1e-9
     assert log.termination in ("timeout", "found")
 
 
