@@ -28,6 +28,10 @@ IN, ON, CON, SUP, PROX, DIS = (int(r) for r in Relation)
 #: BP vs exact on 4-entity SLiM graphs from the bundled KB: measured max |diff| 5.0e-4
 #: (cup/sink/fridge/kitchen); the Bethe approximation is not exact on these loopy graphs.
 BP_EXACT_TOL = 2e-3
+#: Loopy BP vs. exact on four entities of the bundled KB. The recalibrated relatedness (issue 2
+#: follow-up: object-room and object-object rho, docs/knowledge_base.md) couples the pairs more
+#: strongly, and loopy BP then deviates by up to 0.055 (was < 2e-3 with the old, weaker prior).
+BP_EXACT_TOL_KB = 0.07
 
 
 class DictPrior:
@@ -157,7 +161,7 @@ def test_bp_close_to_exact_on_four_entities(kb, classes: list[str]) -> None:
     for cfg in (BPConfig(), BPConfig(schedule="sequential", damping=0.0)):
         bp = run_loopy_bp(g.compiled, cfg)
         assert bp.converged
-        assert np.abs(bp.stacked() - exact).max() < BP_EXACT_TOL
+        assert np.abs(bp.stacked() - exact).max() < BP_EXACT_TOL_KB
     # kind-excluded relations have exactly zero marginal (unary zeros survive the product)
     np.testing.assert_array_equal(exact[g.unary == 0.0], 0.0)
 

@@ -454,7 +454,17 @@ class KnowledgeConfig:
     mention_rate : m, the chance that a caption about one of two related things also names the
         other (captions name only the salient things; 0.5 matches toilet/bathroom and
         bed/bedroom in COCO). Relatedness is co-mention rate / m, at most
-        :data:`MAX_RELATEDNESS`.
+        :data:`MAX_RELATEDNESS`. Used for room-room pairs only.
+    room_neighbour_strength : kappa_H, weight (in captions) of the rooms of an object's related
+        objects in its room distribution.
+    room_prior_strength : kappa_R, weight (in captions) of the size group's room distribution.
+    object_prior_strength : kappa_O, weight (in matches) of the group's partner share in an
+        object's partner share.
+    comention_weight : mu, matches one co-mention without a relation match counts as.
+    relations_per_object : beta, how many objects one object is spatially related to at once:
+        ``rho = 1 - (1 - share) ** beta``.
+    outside_room_share : pi_0, odds base of the room relatedness: ``rho = P (1 + pi_0) / (P +
+        pi_0)`` for the room probability ``P``.
     """
 
     max_gap_words: int = 3
@@ -464,6 +474,12 @@ class KnowledgeConfig:
     conceptnet_weight: float = 1.0
     default_relatedness: float = 0.05
     mention_rate: float = 0.5
+    room_neighbour_strength: float = 20.0
+    room_prior_strength: float = 2.0
+    object_prior_strength: float = 5.0
+    comention_weight: float = 0.25
+    relations_per_object: float = 24.0
+    outside_room_share: float = 0.3
 
     def __post_init__(self) -> None:
         if isinstance(self.max_gap_words, bool) or not isinstance(self.max_gap_words, int) or not (
@@ -477,6 +493,10 @@ class KnowledgeConfig:
             "group_prior_strength",
             "relatedness_prior_strength",
             "conceptnet_weight",
+            "room_neighbour_strength",
+            "room_prior_strength",
+            "object_prior_strength",
+            "comention_weight",
         ):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not np.isfinite(value) or value < 0:
@@ -489,6 +509,10 @@ class KnowledgeConfig:
             )
         if not isinstance(self.mention_rate, int | float) or not 0 < self.mention_rate <= 1:
             raise KnowledgeBaseError(f"mention_rate must be in (0, 1], got {self.mention_rate!r}")
+        for name in ("relations_per_object", "outside_room_share"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not np.isfinite(value) or value <= 0:
+                raise KnowledgeBaseError(f"{name} must be a finite number > 0, got {value!r}")
         if not 0 < self.default_relatedness < 1:
             raise KnowledgeBaseError(
                 f"default_relatedness must be in (0, 1), got {self.default_relatedness!r}"
@@ -503,6 +527,12 @@ class KnowledgeConfig:
             "conceptnet_weight": self.conceptnet_weight,
             "default_relatedness": self.default_relatedness,
             "mention_rate": self.mention_rate,
+            "room_neighbour_strength": self.room_neighbour_strength,
+            "room_prior_strength": self.room_prior_strength,
+            "object_prior_strength": self.object_prior_strength,
+            "comention_weight": self.comention_weight,
+            "relations_per_object": self.relations_per_object,
+            "outside_room_share": self.outside_room_share,
         }
 
 
@@ -588,6 +618,86 @@ def _safe_div(num: NDArray[np.float64], den: NDArray[np.float64]) -> NDArray[np.
 def _normalize(v: NDArray[np.float64]) -> NDArray[np.float64]:
     total = v.sum(axis=-1, keepdims=True)
     return _safe_div(v, total)
+
+
+def _object_relatedness(
+    support: NDArray[np.float64],
+    n_pair: NDArray[np.float64],
+    cn_both: NDArray[np.float64],
+    groups: NDArray[np.int64],
+    is_room: NDArray[np.bool_],
+    config: KnowledgeConfig,
+) -> NDArray[np.float64]:
+    """Relatedness rho of every pair with at least one object, shape (K, K), symmetric.
+
+    Object -> room (first the probability that object i is in room type r; these sum to 1 over
+    the rooms): evidence ``e[i, r] = n*[i, r] + lambda (w[i, r] + w[r, i])``, smoothed
+    toward the rooms of i's related objects (``pi_nb``, weight ``kappa_H``) and of i's size
+    group (``pi_group``, weight ``kappa_R``)::
+
+        rho[i, r] = (e[i, r] + kappa_H pi_nb[i, r] + kappa_R pi_group[g_i, r])
+                    / (sum_r' e[i, r'] + kappa_H + kappa_R)
+
+    and, as odds against being in none of the rooms (the graph allows one room per object),
+    ``rho[i, r] <- rho[i, r] (1 + pi_0) / (rho[i, r] + pi_0)``.
+
+    Object -> object: evidence ``a[i, j] = s[i, j] + mu (n*[i, j] - s[i, j]) + lambda (w[i, j] +
+    w[j, i])`` (relation matches, other co-mentions at weight mu, ConceptNet), i's partner share
+    ``p[i, j] = (a[i, j] + kappa_O p_group[g_i, g_j]) / (sum_j' a[i, j'] + kappa_O)`` and::
+
+        rho[i, j] = 1 - (1 - max(p[i, j], p[j, i])) ** beta
+
+    (beta: how many objects one object is related to at once). See ``docs/knowledge_base.md``.
+    """
+    k = support.shape[0]
+    off = ~np.eye(k, dtype=bool)
+    obj = ~is_room
+    n_groups = len(GROUPS)
+    # ------------------------------------------------------------- object -> room
+    room_ev = np.where(obj[:, None] & is_room[None, :], n_pair + cn_both, 0.0)  # (K, K)
+    room_tot = room_ev.sum(axis=1)
+    p_direct = _safe_div(room_ev, room_tot[:, None])  # P(room | object), 0 rows if no evidence
+    n_rooms = int(is_room.sum())
+    uniform_room = np.where(is_room, 1.0 / max(n_rooms, 1), 0.0)
+    pooled_room = np.zeros((n_groups, k))
+    np.add.at(pooled_room, groups[obj], room_ev[obj])
+    g_tot = pooled_room.sum(axis=1, keepdims=True)
+    pi_group = _safe_div(pooled_room + uniform_room[None, :], g_tot + 1.0)
+    # objects' object-partner evidence (relation matches, co-mentions, ConceptNet)
+    mu = config.comention_weight
+    pair_ev = support + mu * np.maximum(n_pair - support, 0.0) + cn_both
+    pair_ev = np.where(obj[:, None] & obj[None, :] & off, pair_ev, 0.0)
+    has_rooms = (room_tot > 0).astype(float)
+    nb_w = pair_ev * has_rooms[None, :]
+    pi_nb = _safe_div(nb_w @ p_direct, nb_w.sum(axis=1)[:, None])
+    kappa_h = np.where(nb_w.sum(axis=1) > 0, config.room_neighbour_strength, 0.0)
+    kappa_r = config.room_prior_strength
+    rho_room = _safe_div(
+        room_ev + kappa_h[:, None] * pi_nb + kappa_r * pi_group[groups],
+        (room_tot + kappa_h + kappa_r)[:, None],
+    )
+    # Odds form: with "in one room only", pairwise odds pi_r / pi_0 give P(in r) = pi_r / (pi_0 +
+    # sum of the rooms present), pi_0 the chance of being in none of them.
+    pi0 = config.outside_room_share
+    rho_room = rho_room * (1.0 + pi0) / (rho_room + pi0)
+    rho_room = np.where(obj[:, None] & is_room[None, :], rho_room, 0.0)
+    # ------------------------------------------------------------- object -> object
+    raw = _safe_div(pair_ev, pair_ev.sum(axis=1)[:, None])
+    pooled = np.zeros((n_groups, n_groups))
+    count = np.zeros((n_groups, n_groups))
+    oi, oj = np.nonzero(obj[:, None] & obj[None, :] & off)
+    np.add.at(pooled, (groups[oi], groups[oj]), raw[oi, oj])
+    np.add.at(count, (groups[oi], groups[oj]), 1.0)
+    p_group = np.where(count > 0, _safe_div(pooled, count), 0.0)
+    kappa_o = config.object_prior_strength
+    share = _safe_div(
+        pair_ev + kappa_o * p_group[groups[:, None], groups[None, :]],
+        (pair_ev.sum(axis=1) + kappa_o)[:, None],
+    )
+    share = np.maximum(share, share.T)
+    rho_obj = 1.0 - (1.0 - share) ** config.relations_per_object
+    rho_obj = np.where(obj[:, None] & obj[None, :] & off, rho_obj, 0.0)
+    return rho_obj + rho_room + rho_room.T
 
 
 def score_relations(
@@ -727,9 +837,13 @@ def score_relations(
 
     cn_both = lam * (cn + cn.T)
     kappa_d = config.relatedness_prior_strength
+    # Room-room pairs keep the co-mention rate (rooms are only ever Proximity or Disjoint).
     rho = (n_pair / mrate + cn_both + kappa_d * rho_group[groups[:, None], groups[None, :]]) / (
         n_base + cn_both + kappa_d
     )
+    is_room = np.array([c.is_room for c in classes])
+    rho_obj = _object_relatedness(s, n_pair, cn_both, groups, is_room, config)
+    rho = np.where(is_room[:, None] & is_room[None, :], rho, rho_obj)
     rho = np.clip(rho, 0.0, MAX_RELATEDNESS)
     dist = np.concatenate([rho[..., None] * shape, (1.0 - rho)[..., None]], axis=-1)
     dist[eye] = 0.0
