@@ -140,3 +140,25 @@ def test_config_errors_name_the_field() -> None:
         MeasurementConfig(p_tp=1.5)
     with pytest.raises(ValueError, match=r"ContextConfig\.mode"):
         ContextConfig(mode="fast")  # type: ignore[arg-type]
+
+
+def test_dense_sub_batches_equal_reference(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The dense path split into several sub-batches of edges gives the same potentials."""
+    import slim_fg.location_belief.potentials as potentials
+
+    monkeypatch.setattr(potentials, "_DENSE_PAIRS", 2 * 40 * 30)
+    rng = np.random.default_rng(5)
+    n_e, m, n_l = 7, 40, 30
+    s_i = SIZES[rng.integers(0, len(SIZES), n_e)]
+    s_j = SIZES[rng.integers(0, len(SIZES), n_e)]
+    x_i = rng.uniform(0, 1, (n_e, m, 3))
+    x_j = rng.uniform(0, 1, (n_e, n_l, 3))
+    w_j = rng.dirichlet(np.ones(n_l), size=n_e)
+    belief = rng.dirichlet(np.ones(6), size=n_e)
+    cfg = ContextConfig()
+    assert_allclose(
+        context_potential(x_i, s_i, x_j, w_j, s_j, belief, cfg),
+        reference_context_potential(x_i, s_i, x_j, w_j, s_j, belief, cfg),
+        rtol=1e-9,
+        atol=1e-12,
+    )

@@ -120,8 +120,9 @@ class ContextConfig:
         ``n_representatives`` particles systematically resampled from j's belief, each carrying
         1/C of its mass (O(n K M C)).
     n_representatives : C of the representative mode. Default 16.
-    max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^15: the arrays of
-        one batch stay in the CPU cache; 2^18 was 1.7x slower on a clustered scene).
+    max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^17 = 1 MiB per
+        float array; the dense path of clustered batches works in sub-batches of 2^15 pairs so
+        that its many temporaries stay in the CPU cache).
     predicates : thresholds of the shared geometric predicates (On tolerance, ...).
     """
 
@@ -132,7 +133,7 @@ class ContextConfig:
     pair_floor: float = 0.02
     mode: ContextMode = "full"
     n_representatives: int = 16
-    max_pairs_per_chunk: int = 2**15
+    max_pairs_per_chunk: int = 2**17
     predicates: PredicateConfig = field(default_factory=PredicateConfig)
 
     def __post_init__(self) -> None:

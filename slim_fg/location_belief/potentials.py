@@ -170,16 +170,52 @@ def _quadratic_distance(
     Round-off can leave values a few 1e-15 below 0; callers only compare or exponentiate them.
     """
     c = coef[:, None, :]
-    a = (x_i * x_i * c).sum(axis=-1)
-    b = (x_j * x_j * c).sum(axis=-1)
-    q = np.matmul(x_i * (-2.0 * coef[:, None, :]), x_j.transpose(0, 2, 1))
-    q += a[:, :, None]
-    q += b[:, None, :]
+    n_e, m, n_l = x_i.shape[0], x_i.shape[1], x_j.shape[1]
+    # [-2 c x_i, |x_i|_c^2, 1] . [x_j, 1, |x_j|_c^2]: the whole expansion in one matmul.
+    left = np.empty((n_e, m, 5))
+    left[..., :3] = -2.0 * c * x_i
+    left[..., 3] = (x_i * x_i * c).sum(axis=-1)
+    left[..., 4] = 1.0
+    right = np.empty((n_e, 5, n_l))
+    right[:, :3, :] = x_j.transpose(0, 2, 1)
+    right[:, 3, :] = 1.0
+    right[:, 4, :] = (x_j * x_j * c).sum(axis=-1)
+    q: NDArray[np.float64] = np.matmul(left, right)
     return q
 
 
 #: Share of candidate pairs in a chunk above which the exact terms are computed densely.
 _DENSE_SHARE = 0.2
+#: Particle pairs per batch of the dense path (its many temporaries stay in the CPU cache).
+_DENSE_PAIRS = 2**15
+
+
+def _dense_pair_potential(
+    x_i: NDArray[np.float64],
+    size_i: NDArray[np.float64],
+    x_j: NDArray[np.float64],
+    w_j: NDArray[np.float64],
+    size_j: NDArray[np.float64],
+    belief: NDArray[np.float64],
+    gauss: NDArray[np.float64],
+    config: ContextConfig,
+) -> NDArray[np.float64]:
+    """Eq. 3 for every pair of a batch of edges, given the Proximity Gaussian (E, M, L)."""
+    d = tuple(x_i[:, :, None, a] - x_j[:, None, :, a] for a in range(3))  # 3 x (E, M, L)
+    in_, on_, contain, support = box_relation_masks(
+        d,  # type: ignore[arg-type]
+        size_i[:, None, None, :],
+        size_j[:, None, None, :],
+        config.predicates.on_tolerance_m,
+    )
+    b = belief[:, :, None, None]
+    any_box = in_ | on_ | contain | support
+    pot = b[:, Relation.IN] * in_ + b[:, Relation.ON] * on_ + b[:, Relation.CONTAIN] * contain
+    pot += b[:, Relation.SUPPORT] * support
+    pot += b[:, Relation.PROXIMITY] * gauss
+    pot += b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, config.disjoint_floor)
+    result: NDArray[np.float64] = np.einsum("eml,el->em", pot, w_j)
+    return result
 
 
 def _pair_potential_chunk(
@@ -219,20 +255,13 @@ def _pair_potential_chunk(
     share = float(np.mean(q[:, ::stride, ::stride] <= limit))
     gauss = np.exp(np.negative(q, out=q), out=q)
     if share > _DENSE_SHARE:
-        d = tuple(x_i[:, :, None, a] - x_j[:, None, :, a] for a in range(3))  # 3 x (E, M, L)
-        in_, on_, contain, support = box_relation_masks(
-            d,  # type: ignore[arg-type]
-            size_i[:, None, None, :],
-            size_j[:, None, None, :],
-            tol,
-        )
-        b = belief[:, :, None, None]
-        any_box = in_ | on_ | contain | support
-        pot = b[:, Relation.IN] * in_ + b[:, Relation.ON] * on_ + b[:, Relation.CONTAIN] * contain
-        pot += b[:, Relation.SUPPORT] * support
-        pot += b[:, Relation.PROXIMITY] * gauss
-        pot += b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, config.disjoint_floor)
-        dense: NDArray[np.float64] = np.einsum("eml,el->em", pot, w_j)
+        dense: NDArray[np.float64] = np.empty(x_i.shape[:2])
+        step = max(1, _DENSE_PAIRS // max(1, m * x_j.shape[1]))
+        for start in range(0, x_i.shape[0], step):  # sub-batches of edges, not a particle loop
+            sl = slice(start, start + step)
+            dense[sl] = _dense_pair_potential(
+                x_i[sl], size_i[sl], x_j[sl], w_j[sl], size_j[sl], belief[sl], gauss[sl], config
+            )
         return dense
     near = gauss >= np.exp(-limit)  # q <= limit
     out = b_d[:, None] * w_j.sum(axis=1)[:, None] + (b_p - b_d)[:, None] * np.einsum("eml,el->em", gauss, w_j)
