@@ -478,7 +478,9 @@ def filter_step(
                 rng=g,
             )
             predicted[row, : fresh.shape[0]] = fresh[:m]
+        n_edges = weigher.n_edges
         logw[rows] = weigher(reset, predicted[rows])
+        weigher.n_edges = n_edges  # count each edge once in the diagnostics
         totals[rows] = logsumexp(logw[rows], axis=1)
         dead = ~np.isfinite(totals)
         logw[dead] = 0.0  # every re-drawn particle impossible too: keep them, uniform weights
