@@ -446,11 +446,11 @@ class KnowledgeConfig:
         ``s`` matches mixes its own relation shape and the prior as ``s : kappa``.
     group_prior_strength : kappa_0, weight of the uniform (valid relations) prior in the pooled
         group shape, in matches.
-    relatedness_prior_strength : kappa_D, weight of the group relatedness in the pair's
+    relatedness_prior_strength : kappa_D, weight of the group relatedness in a room-room pair's
         relatedness, in captions.
     conceptnet_weight : lambda, captions (and relation matches) one unit of ConceptNet
         AtLocation weight counts as.
-    default_relatedness : rho_0, relatedness of a group pair with no data at all.
+    default_relatedness : rho_0, relatedness of a room-room group pair with no data at all.
     mention_rate : m, the chance that a caption about one of two related things also names the
         other (captions name only the salient things; 0.5 matches toilet/bathroom and
         bed/bedroom in COCO). Relatedness is co-mention rate / m, at most
@@ -716,8 +716,12 @@ def score_relations(
     * shape of the five non-Disjoint relations: ``q = (s q_ml + a) / (s + sum a)`` with ``s`` the
       valid support, ``q_ml`` the normalised frequencies and ``a = kappa q_group + lambda *
       ConceptNet pseudo-counts``;
-    * relatedness ``rho = (n_ij + lambda w_ij + kappa_D rho_group) / (min(n_i, n_j) + lambda
-      w_ij + kappa_D)``; distribution ``(rho q, 1 - rho)``.
+    * relatedness rho (:func:`_object_relatedness`): object -> room, the probability that the
+      object is in that room type (co-mentions and ConceptNet, smoothed toward the rooms of its
+      related objects and of its size group) in odds form against ``outside_room_share``;
+      object -> object, ``1 - (1 - share) ** relations_per_object`` with ``share`` the larger of
+      the two partner shares; room -> room, the co-mention rate ``(n*_ij / m + lambda w_ij +
+      kappa_D rho_group) / (N_ij + lambda w_ij + kappa_D)``; distribution ``(rho q, 1 - rho)``.
     """
     classes = vocabulary.classes
     k = len(classes)
