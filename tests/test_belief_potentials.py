@@ -162,3 +162,19 @@ def test_dense_sub_batches_equal_reference(monkeypatch: pytest.MonkeyPatch) -> N
         rtol=1e-9,
         atol=1e-12,
     )
+
+
+def test_static_landmark_as_one_particle_equals_its_copies() -> None:
+    """The filter passes a static landmark (M copies of its prior) as one particle of weight 1."""
+    rng = np.random.default_rng(7)
+    x_i = rng.uniform(0, 2, (1, 50, 3))
+    x_i[0, :20] = [1.0, 1.0, 0.375 + 0.375 + 0.055]
+    x_i[0, :20, :2] += rng.uniform(-0.5, 0.5, (20, 2))
+    table = np.array([[1.0, 1.0, 0.375]])
+    s_i, s_j = SIZES[0][None], SIZES[1][None]
+    belief = np.array([[0.0, 0.7, 0.0, 0.0, 0.2, 0.1]])
+    cfg = ContextConfig()
+    copies = context_potential(x_i, s_i, np.repeat(table[None], 100, axis=1), np.full((1, 100), 0.01), s_j, belief, cfg)
+    single = context_potential(x_i, s_i, table[None], np.ones((1, 1)), s_j, belief, cfg)
+    assert_allclose(copies, single, rtol=1e-12)
+    assert np.all(single[0, :20] > 0.7)

@@ -330,14 +330,24 @@ class _Weigher:
                 s_j.append(self.beliefs[other].spec.size_m)
                 b_e.append(b)
         ccfg = self.config.context
-        if rows_e:
-            rows_arr = np.asarray(rows_e, dtype=np.intp)
+        # Edges are stacked by the neighbour's particle count L (M, C, or 1 for a static landmark).
+        groups: dict[int, list[int]] = {}
+        for e, pos_j in enumerate(x_j):
+            groups.setdefault(pos_j.shape[0], []).append(e)
+        for _, members in sorted(groups.items()):
+            rows_arr = np.asarray([rows_e[e] for e in members], dtype=np.intp)
             phi = context_potential(
-                positions[rows_arr], np.stack(s_i), np.stack(x_j), np.stack(w_j), np.stack(s_j), np.stack(b_e), ccfg
+                positions[rows_arr],
+                np.stack([s_i[e] for e in members]),
+                np.stack([x_j[e] for e in members]),
+                np.stack([w_j[e] for e in members]),
+                np.stack([s_j[e] for e in members]),
+                np.stack([b_e[e] for e in members]),
+                ccfg,
             )
             with np.errstate(divide="ignore"):
                 np.add.at(logw, rows_arr, np.log(phi))
-            self.n_edges += len(rows_e)
+        self.n_edges += len(rows_e)
         # Context against rooms: one membership test per room over all particles.
         if room_edges:
             flat = positions.reshape(-1, 3)
@@ -398,13 +408,16 @@ def filter_step(
     detections = _detections_by_class(observation)
 
     # One generator per object, keyed by its name; in the representative mode each object's
-    # C representatives are its generator's first draw (for every object, needed or not).
+    # C representatives are its generator's first draw (for every object, needed or not). A
+    # static landmark (all M particles at its prior) is one particle of weight 1 to the others.
     rngs = {n: _keyed_rng(base_seed, n) for n in names}
     weights = {n: beliefs[n].weights for n in names}
     neighbour_particles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]] = {}
     for j in names:
         bj = beliefs[j]
-        if ccfg.mode == "full":
+        if bj.static and np.all(bj.positions == bj.positions[0]):
+            neighbour_particles[j] = (bj.positions[:1], np.ones(1))  # M copies of the prior: one
+        elif ccfg.mode == "full":
             neighbour_particles[j] = (bj.positions, weights[j])
         else:
             c = ccfg.n_representatives
@@ -515,9 +528,12 @@ def update_beliefs(
     environment: BeliefEnvironment = BeliefEnvironment(),
     config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
     rng: np.random.Generator,
+    neighbours: Mapping[str, Sequence[tuple[str, NDArray[np.float64]]]] | None = None,
 ) -> dict[str, ObjectParticles]:
     """One update of Algorithm 1; returns the new beliefs (see :func:`filter_step`)."""
-    return filter_step(beliefs, observation, marginals, environment=environment, config=config, rng=rng).beliefs
+    return filter_step(
+        beliefs, observation, marginals, environment=environment, config=config, rng=rng, neighbours=neighbours
+    ).beliefs
 
 
 class LocationBelief:
