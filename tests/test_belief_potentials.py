@@ -169,7 +169,7 @@ def test_static_landmark_as_one_particle_equals_its_copies() -> None:
     rng = np.random.default_rng(7)
     x_i = rng.uniform(0, 2, (1, 50, 3))
     x_i[0, :20] = [1.0, 1.0, 0.375 + 0.375 + 0.055]
-    x_i[0, :20, :2] += rng.uniform(-0.5, 0.5, (20, 2))
+    x_i[0, :20, :2] += rng.uniform(-0.5, 0.5, (20, 2)) * [1.2, 0.8]  # over the table top
     table = np.array([[1.0, 1.0, 0.375]])
     s_i, s_j = SIZES[0][None], SIZES[1][None]
     belief = np.array([[0.0, 0.7, 0.0, 0.0, 0.2, 0.1]])
