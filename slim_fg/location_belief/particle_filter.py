@@ -458,7 +458,7 @@ def filter_step(
             rng=g,
         )
         if fresh.shape[0]:
-            x[g.choice(m, size=fresh.shape[0], replace=False)] = fresh
+            x[g.permutation(m)[: fresh.shape[0]]] = fresh  # random distinct slots
         predicted[row] = x
 
     # Step 4: weights of all particles of all objects at once.

@@ -51,11 +51,7 @@ class NeighbourSource:
         """Source weight 1 - B(R_ij = Disjoint)."""
         return float(1.0 - self.belief[Relation.DISJOINT])
 
-    @property
-    def cumulative_weights(self) -> NDArray[np.float64]:
-        """(L,) cumulative weights for drawing anchors."""
-        result: NDArray[np.float64] = np.cumsum(self.weights)
-        return result
+
 
 
 @dataclass(frozen=True)
@@ -137,17 +133,18 @@ def _draw_relational(
             parts.append(room.room.sample(int(count), rng=rng))
     nb_counts = counts[len(rooms) :]
     if nb_counts.sum():
-        used = [k for k, c in enumerate(nb_counts) if c]
-        src = np.repeat(np.arange(len(used)), nb_counts[used])  # source of each new particle
-        rel_cum = np.cumsum(np.stack([neighbours[k].belief[_PLACEABLE] for k in used]), axis=1)
+        used = [neighbours[int(k)] for k in np.flatnonzero(nb_counts)]
+        src = np.repeat(np.arange(len(used)), nb_counts[nb_counts > 0])  # source of each new particle
+        rel_cum = np.cumsum(np.stack([nb.belief[_PLACEABLE] for nb in used]), axis=1)
         relations = _PLACEABLE[_draw_by_cumulative(rel_cum[src], rng)]
-        anchors = np.vstack(
-            [
-                neighbours[k].positions[_draw_by_cumulative(np.broadcast_to(neighbours[k].cumulative_weights, (int(c), neighbours[k].weights.size)), rng)]
-                for k, c in zip(used, nb_counts[used], strict=True)
-            ]
-        )
-        sizes_j = np.stack([neighbours[k].size_m for k in used])[src]
+        if len({nb.weights.size for nb in used}) == 1:  # the usual case: every belief has M
+            weight_cum = np.cumsum(np.stack([nb.weights for nb in used]), axis=1)
+            anchors = np.stack([nb.positions for nb in used])[src, _draw_by_cumulative(weight_cum[src], rng)]
+        else:
+            anchors = np.vstack(
+                [used[s].positions[_draw_by_cumulative(np.cumsum(used[s].weights)[None, :], rng)] for s in src]
+            )
+        sizes_j = np.stack([nb.size_m for nb in used])[src]
         parts.append(place_by_relation(relations, anchors, size_i, sizes_j, config, rng=rng))
     return np.vstack(parts)
 
