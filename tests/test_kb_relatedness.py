@@ -115,11 +115,12 @@ def test_new_config_fields_validated() -> None:
 # ----------------------------------------------------------------------------- bundled KB
 PAPER = ("sofa", "coffee table", "sink", "fridge", "bed", "desk", "coffee machine", "laptop", "cup",
          "kitchen", "living room", "bedroom", "bathroom")
+#: The apartment's classes as the search builds its relation graph: one entity per class (three
+#: counters and two sinks share their class's marginals; slim_fg.search.episode.episode_entities).
 APARTMENT = (
     ("cup", "cup", "object"), ("desk", "desk", "object"), ("office chair", "chair", "object"),
-    ("bed", "bed", "object"), ("fridge", "fridge", "object"), ("counter#1", "counter", "object"),
-    ("counter#2", "counter", "object"), ("counter#3", "counter", "object"),
-    ("sink#1", "sink", "object"), ("sink#2", "sink", "object"), ("sofa", "sofa", "object"),
+    ("bed", "bed", "object"), ("fridge", "fridge", "object"), ("counter", "counter", "object"),
+    ("sink", "sink", "object"), ("sofa", "sofa", "object"),
     ("coffee table", "coffee table", "object"), ("tv stand", "tv stand", "object"),
     ("tv", "tv", "object"), ("toilet", "toilet", "object"), ("bedroom", "bedroom", "room"),
     ("kitchen", "kitchen", "room"), ("living room", "living room", "room"),
@@ -217,8 +218,7 @@ def test_paper_entities_coffee_machine(paper_marginals) -> None:
 def test_apartment_cup(apartment_marginals) -> None:
     m = apartment_marginals
     assert m.converged
-    assert _related(m, "cup", "kitchen") > NEIGHBOUR_THRESHOLD
-    supports = [_related(m, "cup", x) for x in ("desk", "sink#1", "counter#1", "coffee table")]
-    assert sum(x > NEIGHBOUR_THRESHOLD for x in supports) >= 2
+    assert _related(m, "cup", "kitchen") > 0.5
+    assert _related(m, "cup", "counter") > NEIGHBOUR_THRESHOLD
     for far in ("bed", "sofa", "tv", "toilet", "office chair"):
         assert _related(m, "cup", far) < NEIGHBOUR_THRESHOLD

@@ -10,6 +10,7 @@ import pytest
 from slim_fg.errors import KnowledgeBaseError, VocabularyError
 from slim_fg.knowledge_base.store import load_knowledge_base
 from slim_fg.relation_graph.build import (
+    SAME_CLASS_PRIOR,
     Entity,
     RelationGraphConfig,
     RelationPrior,
@@ -106,15 +107,15 @@ def test_invalid_kind_relations_are_zero() -> None:
     assert m.belief("kitchen", "cup")[[IN, ON, SUP]].max() == 0.0  # room is never In/On an object
 
 
-def test_duplicate_classes_get_numbered_names_and_uniform_prior(kb) -> None:
+def test_duplicate_classes_get_numbered_names_and_the_same_class_prior(kb) -> None:
     ents = make_entities(["cup", "Cups", "coffee_table"], kb.vocabulary)
     assert [e.name for e in ents] == ["cup", "cup#2", "coffee table"]
     g = build_relation_graph(ents, kb)
-    np.testing.assert_allclose(g.unary[0], np.full(6, 1 / 6))
+    np.testing.assert_allclose(g.unary[0], SAME_CLASS_PRIOR)
     # an explicit Entity with a synonym is canonicalised, so mug/cup is a same-class pair too
     g2 = build_relation_graph([Entity("mine", "mug"), "cup", "kitchen"], kb)
     assert g2.entities[0].class_name == "cup"
-    np.testing.assert_allclose(g2.unary[0], np.full(6, 1 / 6))
+    np.testing.assert_allclose(g2.unary[0], SAME_CLASS_PRIOR)
     with pytest.raises(ValueError, match="unique; repeated: a"):
         make_entities([Entity("a", "cup"), Entity("a", "table")])
 

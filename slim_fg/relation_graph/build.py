@@ -281,6 +281,11 @@ def _pair_arrays(n: int) -> tuple[NDArray[np.intp], NDArray[np.int64]]:
     return pairs, triplets
 
 
+#: F_CS of two instances of one class (In, On, Contain, Support, Proximity, Disjoint): mostly
+#: apart (Disjoint 0.7) or side by side (Proximity 0.25), rarely stacked or nested (0.0125 each).
+SAME_CLASS_PRIOR: NDArray[np.float64] = np.array([0.0125, 0.0125, 0.0125, 0.0125, 0.25, 0.7])
+
+
 def _unary_tables(
     entities: tuple[Entity, ...], pairs: NDArray[np.intp], kb: RelationPrior, floor: float
 ) -> NDArray[np.float64]:
@@ -290,9 +295,11 @@ def _unary_tables(
     for v, (i, j) in enumerate(pairs):
         key = (entities[i].class_name, entities[j].class_name)
         if key[0] == key[1]:
-            # Two instances of one class: a KB has no commonsense about a class and itself
-            # (its diagonal is empty), so this pair gets the uniform prior over allowed relations.
-            rows[v] = 0.0
+            # Two instances of one class (two counters, two sinks): a KB has no commonsense about
+            # a class and itself, and a uniform prior (counter In counter 1/6) lets BP settle on
+            # schedule-dependent fixed points. Instances of one class usually stand apart or side
+            # by side: SAME_CLASS_PRIOR.
+            rows[v] = SAME_CLASS_PRIOR
             continue
         if key not in cache:
             try:

@@ -10,7 +10,7 @@ reversed pair. The particle filter's context potential and the view planner's co
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,7 +26,7 @@ from slim_fg.relation_graph.build import (
     build_relation_graph,
 )
 from slim_fg.relation_graph.loopy_bp import BPConfig, BPResult, run_loopy_bp
-from slim_fg.relation_graph.relations import N_RELATIONS, RELATIONS, invert_distribution
+from slim_fg.relation_graph.relations import N_RELATIONS, RELATIONS, Relation, invert_distribution
 
 __all__ = ["RelationMarginals", "infer_relation_marginals", "marginals_from_bp", "pair_key"]
 
@@ -154,6 +154,52 @@ class RelationMarginals:
             },
             "marginals": {pair_key(s, o): [float(x) for x in b] for s, o, b in self.table(target)},
         }
+
+
+class InstanceMarginals:
+    """Relation marginals of instances, answered by their classes' marginals.
+
+    The search builds one relation graph over the distinct classes of a scene (the target's
+    class, the landmarks' classes, the rooms' classes): the commonsense prior is class-level, and
+    repeated instances (three counters, two sinks) made BP's answer depend on the schedule. Every
+    instance then inherits its class's relations: B(R_sink1,kitchen) = B(R_sink,kitchen). Two
+    instances of one class are taken as unrelated (Disjoint), so they never couple in the
+    particle filter's context potential.
+
+    Parameters
+    ----------
+    classes : the class-level marginals (entity names are class names).
+    class_of : instance name (scene object or room id) -> its class, a name of ``classes``.
+    """
+
+    def __init__(self, classes: RelationMarginals, class_of: Mapping[str, str]) -> None:
+        known = set(classes.names)
+        missing = sorted({c for c in class_of.values() if c not in known})
+        if missing:
+            raise ValueError(
+                f"class_of names classes {missing} that are not entities of the marginals "
+                f"({', '.join(sorted(known))})"
+            )
+        self.classes = classes
+        self.class_of = dict(class_of)
+        self.entities = tuple(self.class_of)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Instance names."""
+        return self.entities
+
+    def belief(self, subject: str, obj: str) -> NDArray[np.float64]:
+        """B(R_subject,obj) (6,) in RELATIONS order, from the two instances' classes."""
+        for name in (subject, obj):
+            if name not in self.class_of:
+                raise KeyError(f"unknown instance {name!r}; known: {', '.join(self.entities)}")
+        a, b = self.class_of[subject], self.class_of[obj]
+        if a == b:
+            disjoint = np.zeros(N_RELATIONS)
+            disjoint[Relation.DISJOINT] = 1.0
+            return disjoint
+        return self.classes.belief(a, b)
 
 
 def marginals_from_bp(graph: RelationGraph, result: BPResult) -> RelationMarginals:

@@ -153,7 +153,7 @@ class SearchAgent:
             [target, *self.landmarks],
             modes,
             priors=priors,
-            free_space=world.free_points,
+            free_space=world.sample_free,
             config=cfg.init,
             rng=rng,
         )
@@ -192,7 +192,7 @@ class SearchAgent:
         """
         from slim_fg.knowledge_base import load_knowledge_base
         from slim_fg.relation_graph.build import Entity
-        from slim_fg.relation_graph.marginals import infer_relation_marginals
+        from slim_fg.relation_graph.marginals import InstanceMarginals, infer_relation_marginals
         from slim_fg.search.methods import get_method
         from slim_fg.seeding import make_rng
         from slim_fg.vocabulary import load_vocabulary
@@ -216,10 +216,16 @@ class SearchAgent:
         marginals = None
         if spec.use_context:
             prior = kb if hasattr(kb, "distribution") else load_knowledge_base(kb)
-            entities = [Entity(target_spec.name, target_spec.class_name, "object")]
-            entities += [Entity(s.name, s.class_name, "object") for s in landmark_specs]
-            entities += [Entity(r.name, r.class_name, "room") for r in world.rooms]
-            marginals = infer_relation_marginals(entities, prior)
+            # Class-level graph, answered per instance (InstanceMarginals).
+            object_classes = sorted({s.class_name for s in landmark_specs} - {target_spec.class_name})
+            room_classes = sorted({r.class_name for r in world.rooms})
+            entities = [Entity(target_spec.class_name, target_spec.class_name, "object")]
+            entities += [Entity(c, c, "object") for c in object_classes]
+            entities += [Entity(c, c, "room") for c in room_classes]
+            class_of = {target_spec.name: target_spec.class_name}
+            class_of.update({s.name: s.class_name for s in landmark_specs})
+            class_of.update({r.name: r.class_name for r in world.rooms})
+            marginals = InstanceMarginals(infer_relation_marginals(entities, prior), class_of)
         return cls(world, target_spec, landmark_specs, marginals, spec, priors=priors,
                    config=config, rng=make_rng(seed))
 

@@ -32,9 +32,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError
-from slim_fg.location_belief import ObjectSpec
+from slim_fg.location_belief import ObjectSpec, RelationBeliefs
 from slim_fg.relation_graph.build import Entity
-from slim_fg.relation_graph.marginals import RelationMarginals, infer_relation_marginals
+from slim_fg.relation_graph.marginals import (
+    InstanceMarginals,
+    RelationMarginals,
+    infer_relation_marginals,
+)
 from slim_fg.scene.model import Scene, SceneObject
 from slim_fg.scene.navigation import path_length_m, travel_time_s
 from slim_fg.search.agent import AgentConfig, SearchAgent, look_at_pitch
@@ -143,11 +147,33 @@ def resolve_target(scene: Scene, target: str) -> SceneObject:
 
 
 def episode_entities(scene: Scene, target: SceneObject) -> list[Entity]:
-    """Relation-graph entities: the target, the scene's landmarks and its rooms."""
-    entities = [Entity(target.id, target.class_name, "object")]
-    entities += [Entity(o.id, o.class_name, "object") for o in scene.landmarks()]
-    entities += [Entity(r.id, r.class_name, "room") for r in scene.rooms]
+    """Relation-graph entities: one per distinct class of the target, landmarks and rooms.
+
+    The graph is class-level (see :class:`~slim_fg.relation_graph.marginals.InstanceMarginals`):
+    the target's class first, then the landmark classes, then the room classes, sorted.
+    """
+    landmark_classes = sorted({o.class_name for o in scene.landmarks()} - {target.class_name})
+    room_classes = sorted({r.class_name for r in scene.rooms})
+    entities = [Entity(target.class_name, target.class_name, "object")]
+    entities += [Entity(c, c, "object") for c in landmark_classes]
+    entities += [Entity(c, c, "room") for c in room_classes]
     return entities
+
+
+def instance_classes(scene: Scene, target: SceneObject) -> dict[str, str]:
+    """Instance name -> class for the target, every landmark and every room of the scene."""
+    class_of = {target.id: target.class_name}
+    class_of.update({o.id: o.class_name for o in scene.landmarks()})
+    class_of.update({r.id: r.class_name for r in scene.rooms})
+    return class_of
+
+
+def instance_marginals(
+    scene: Scene, target: SceneObject, kb_path: str | Path | None = None
+) -> InstanceMarginals:
+    """The search's relation marginals: class-level BP, answered per instance."""
+    classes = relation_marginals(episode_entities(scene, target), kb_path)
+    return InstanceMarginals(classes, instance_classes(scene, target))
 
 
 def object_spec(obj: SceneObject) -> ObjectSpec:
@@ -246,7 +272,7 @@ def run_search(
     world: SearchWorld,
     target: str,
     method: str | SearchMethod,
-    marginals: RelationMarginals | None,
+    marginals: RelationBeliefs | None,
     *,
     seed: int,
     placement: int = 0,
@@ -261,7 +287,8 @@ def run_search(
     world : its map (:class:`SearchWorld` of the same scene).
     target : target class (any phrase).
     method : a method name or :class:`SearchMethod`.
-    marginals : relation marginals over :func:`episode_entities` (None: no context).
+    marginals : relation marginals answering ``belief(i, j)`` for the target's, landmarks' and
+        rooms' instance names, e.g. :func:`instance_marginals` (None: no context).
     seed : the episode's seed; every random draw descends from it.
     placement : target placement index (taken modulo the number of placements).
     config : episode settings.
@@ -408,11 +435,7 @@ def run_episode(
     scene, world = load_world(scene_path, cfg.world)
     target_obj = resolve_target(scene, target)
     spec = get_method(method)
-    marginals = (
-        relation_marginals(episode_entities(scene, target_obj), kb_path)
-        if spec.use_context
-        else None
-    )
+    marginals = instance_marginals(scene, target_obj, kb_path) if spec.use_context else None
     log = run_search(
         scene,
         world,
@@ -432,6 +455,8 @@ __all__ = [
     "EpisodeConfig",
     "EpisodeLog",
     "episode_entities",
+    "instance_classes",
+    "instance_marginals",
     "load_world",
     "noisy_priors",
     "oracle_path_length",

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from slim_fg.location_belief import BeliefEnvironment, RoomRegion, free_space_sampler
+from slim_fg.location_belief import BeliefEnvironment, RoomRegion
 from slim_fg.observation import Detection, Observation
 from slim_fg.scene.model import Room, Scene, SceneObject
 from slim_fg.scene.navigation import NavigationGrid
@@ -25,8 +25,15 @@ from slim_fg.sim.detector import EffectiveRegion
 
 #: Spacing of the free-space lattice used for uniform initialisation [m].
 FREE_SPACE_STEP_M = 0.2
-#: Heights of the free-space lattice [m]: floor level to the top of a tall shelf.
-FREE_SPACE_HEIGHTS_M = (0.1, 0.45, 0.8, 1.15, 1.5)
+#: Height of a resting object's centre above its surface [m] (a cup's half height).
+RESTING_HEIGHT_M = 0.05
+#: Share of the uniform prior on furniture tops (the rest on the floor): the floor's area is
+#: ten times the tops' in a home, but small objects far more often stand on furniture.
+TOP_SHARE = 0.5
+#: Household objects stand at most this high [m] (a cup on a shelf or a fridge top); the rooms
+#: enter the belief as prisms up to this height, not up to the ceiling, so that no belief mass
+#: drifts into the band under the ceiling that no view ever clears.
+OBJECT_MAX_HEIGHT_M = 1.8
 
 
 @dataclass(frozen=True)
@@ -59,8 +66,9 @@ class SearchWorld:
     geometry : open3d voxel occupancy, boxes and ray casters of the static geometry.
     navigation : inflated 2-D grid with signed distance field and all-goals distances.
     region : the effective region E (``region.contains(T, points, class_name)``).
-    rooms : rooms as fixed regions for the belief.
-    free_points : (F, 3) points inside rooms and outside walls, for uniform initialisation [m].
+    rooms : rooms as fixed regions for the belief (prisms up to :data:`OBJECT_MAX_HEIGHT_M`).
+    free_points : (F, 3) resting points (floor and furniture tops), for uniform initialisation
+        and the uniform share of reinvigoration [m].
     """
 
     def __init__(self, scene: Scene, config: WorldConfig | None = None) -> None:
@@ -71,34 +79,66 @@ class SearchWorld:
         self.navigation = NavigationGrid.from_scene(scene, resolution_m=cfg.navigation_resolution_m)
         self.region = EffectiveRegion(self.geometry, scene.sensor)
         self.rooms: tuple[RoomRegion, ...] = tuple(
-            RoomRegion(r.id, r.class_name, r.polygon, r.z_min, r.z_max) for r in scene.rooms
+            RoomRegion(r.id, r.class_name, r.polygon, r.z_min, min(r.z_max, r.z_min + OBJECT_MAX_HEIGHT_M))
+            for r in scene.rooms
         )
         self.free_points = self._free_points(cfg.free_space_step_m)
 
     def _free_points(self, step: float) -> NDArray[np.float64]:
+        """Where an object may rest: the floor and the tops of furniture, on an even lattice.
+
+        Household objects stand on something (SLiM's particles are object centres): the
+        lattice covers the floor inside the rooms (outside walls and obstacles) and the top
+        face of every static box lower than :data:`OBJECT_MAX_HEIGHT_M`, ``step`` apart in x and
+        y, each point :data:`RESTING_HEIGHT_M` above its surface. Uniform over the points is
+        uniform over the resting area.
+        """
         lo, hi = self.scene.bounds_min, self.scene.bounds_max
         xs = np.arange(lo[0] + step / 2, hi[0], step)
         ys = np.arange(lo[1] + step / 2, hi[1], step)
-        zs = np.array(
-            [z for z in FREE_SPACE_HEIGHTS_M if lo[2] <= z <= hi[2]] or [0.5 * (lo[2] + hi[2])]
-        )
-        grid = np.stack(np.meshgrid(xs, ys, zs, indexing="ij"), axis=-1).reshape(-1, 3)
-        keep = np.ones(grid.shape[0], dtype=bool)
+        floor = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+        floor = np.column_stack([floor, np.full(floor.shape[0], float(lo[2]) + RESTING_HEIGHT_M)])
+        keep = np.ones(floor.shape[0], dtype=bool)
         if self.scene.rooms:
-            in_room = np.zeros(grid.shape[0], dtype=bool)
+            in_room = np.zeros(floor.shape[0], dtype=bool)
             for room in self.scene.rooms:  # a loop over rooms (few), vectorised over points
-                in_room |= room.contains(grid)
+                in_room |= room.contains(floor[:, :2])
             keep &= in_room
-        for obstacle in self.scene.obstacles:  # walls and anonymous obstacles (tens)
-            keep &= ~obstacle.box.contains(grid)
-        points = grid[keep]
-        if points.shape[0] == 0:
-            points = grid
-        return points
+        boxes = self.scene.static_boxes()
+        for box in boxes:  # static boxes (tens): no point inside any of them
+            keep &= ~box.contains(floor)
+        parts = [floor[keep]]
+        for box in boxes:
+            top = box.z_max
+            if top >= OBJECT_MAX_HEIGHT_M or top <= lo[2] + 1e-6:
+                continue
+            half = 0.5 * np.asarray(box.size[:2], dtype=np.float64)
+            u = np.arange(-half[0] + step / 2, half[0], step) if half[0] * 2 > step else np.zeros(1)
+            v = np.arange(-half[1] + step / 2, half[1], step) if half[1] * 2 > step else np.zeros(1)
+            local = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1).reshape(-1, 2)
+            world_xy = local @ box.rotation[:2, :2].T + box.center[:2]
+            parts.append(np.column_stack([world_xy, np.full(world_xy.shape[0], top + RESTING_HEIGHT_M)]))
+        floor_points = parts[0]
+        top_points = np.vstack(parts[1:]) if len(parts) > 1 else np.zeros((0, 3))
+        floor_points = floor_points[self.scene.in_bounds(floor_points)]
+        top_points = top_points[self.scene.in_bounds(top_points)] if top_points.shape[0] else top_points
+        self.floor_points, self.top_points = floor_points, top_points
+        return np.vstack([floor_points, top_points])
+
+    def sample_free(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """``n`` resting points (n, 3) [m]: :data:`TOP_SHARE` of them on furniture tops (uniform
+        over their area), the rest on the floor (uniform over its area)."""
+        if self.top_points.shape[0] == 0 or self.floor_points.shape[0] == 0:
+            return self.free_points[rng.integers(0, self.free_points.shape[0], size=n)]
+        on_top = rng.random(n) < TOP_SHARE
+        out = self.floor_points[rng.integers(0, self.floor_points.shape[0], size=n)]
+        k = int(on_top.sum())
+        out[on_top] = self.top_points[rng.integers(0, self.top_points.shape[0], size=k)]
+        return out
 
     def environment(self) -> BeliefEnvironment:
         """Rooms and free space as the particle filter wants them."""
-        return BeliefEnvironment(rooms=self.rooms, free_space=free_space_sampler(self.free_points))
+        return BeliefEnvironment(rooms=self.rooms, free_space=self.sample_free)
 
     @classmethod
     def from_occupancy_map(
