@@ -61,9 +61,8 @@ def _cmd_search(args: argparse.Namespace) -> int:
     from slim_fg.paths import default_scene_path
     from slim_fg.search.episode import (
         EpisodeConfig,
-        episode_entities,
+        instance_marginals,
         load_world,
-        relation_marginals,
         resolve_target,
         run_search,
     )
@@ -83,9 +82,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
             f"--placement {args.placement}: {target.class_name!r} has {len(target.placements)} "
             f"placement(s) in {scene_path} (0..{len(target.placements) - 1})"
         )
-    marginals = (
-        relation_marginals(episode_entities(scene, target), args.kb) if method.use_context else None
-    )
+    marginals = instance_marginals(scene, target, args.kb) if method.use_context else None
     log = run_search(
         scene,
         world,
