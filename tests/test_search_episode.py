@@ -151,3 +151,15 @@ def test_agent_api_for_a_real_robot(world):
     belief = agent.target_belief
     near = np.linalg.norm(belief.positions - cup, axis=1) <= agent.config.found_radius_m
     assert belief.weights[near].sum() >= agent.config.found_mass
+
+
+def test_apartment_episode_finds_the_cup_with_the_bundled_kb():
+    """End to end on the bundled apartment and KB: IHS-Unknown, the benchmark's trial-0 seed."""
+    from slim_fg.paths import default_scene_path
+    from slim_fg.search.episode import run_episode
+
+    result = run_episode(str(default_scene_path()), "cup", "ihs-unknown", seed=3057301335, placement=0)
+    assert result["success"] and result["termination"] == "found"
+    assert result["found_object"] == "cup"
+    assert result["views"] <= 10
+    assert result["oracle_path_length_m"] <= result["path_length_m"] + 1e-9
