@@ -119,6 +119,13 @@ class ContextConfig:
     mode : ``"full"`` sums over all M of j's particles (O(n K M^2)); ``"representative"`` over
         ``n_representatives`` particles systematically resampled from j's belief, each carrying
         1/C of its mass (O(n K M C)).
+    compounding : True (default, Algorithm 1 as printed): every update multiplies the whole
+        context in again, so a strong relation (laptop On bed, 0.7 against Disjoint 0.1) can regrow
+        a region that a negative view (P_FN / P_TN = 0.11) has just emptied within one update.
+        False: the context enters a particle's weight once and later updates multiply in only its
+        change (log phi_c now - log phi_c at the particle's last update; reinvigorated particles get
+        the whole context). On the apartment probe (3 targets, 28 episodes per method) neither
+        was better beyond the noise (success 0.39-0.46 both ways), so the paper's form stays.
     n_representatives : C of the representative mode. Default 16.
     max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^17 = 1 MiB per
         float array; the dense path of clustered batches works in sub-batches of 2^15 pairs so
@@ -132,6 +139,7 @@ class ContextConfig:
     disjoint_floor: float = 1e-3
     pair_floor: float = 0.02
     mode: ContextMode = "full"
+    compounding: bool = True
     n_representatives: int = 16
     max_pairs_per_chunk: int = 2**17
     predicates: PredicateConfig = field(default_factory=PredicateConfig)

@@ -290,6 +290,7 @@ class _Weigher:
         self.neighbour_particles = neighbour_particles
         self.config = config
         self.n_edges = 0
+        self.log_context = np.zeros((0, 0))
 
     def __call__(self, subjects: Sequence[str], positions: NDArray[np.float64]) -> NDArray[np.float64]:
         """(S, M) log weights (unnormalised) for subjects' particles ``positions`` (S, M, 3)."""
@@ -314,7 +315,8 @@ class _Weigher:
                 logw[row] += log_measurement_potential(
                     positions[row], None if inside is None else inside[k], det, sigma, mcfg
                 )
-        # Context against objects: all edges stacked.
+        # Context against objects: all edges stacked (kept apart, in ``self.log_context``).
+        logm, logw = logw, np.zeros((n_s, m))
         rows_e, x_j, w_j, s_i, s_j, b_e = [], [], [], [], [], []
         room_edges: list[tuple[int, str, NDArray[np.float64]]] = []
         for row, name in enumerate(subjects):
@@ -357,7 +359,8 @@ class _Weigher:
             with np.errstate(divide="ignore"):
                 for row, room_name, b in room_edges:  # a loop over edges to rooms (few)
                     logw[row] += log_room_potential(inside_room[room_name][row], b, ccfg)
-        return logw
+        self.log_context = logw
+        return logm + logw
 
 
 def filter_step(
@@ -438,9 +441,12 @@ def filter_step(
     n_re = round(rcfg.fraction * m)
     n_uniform = round(rcfg.uniform_share * n_re)
     predicted = np.empty((len(active), m, 3))
+    prev_context = np.zeros((len(active), m))  # log phi_c each particle had (0: fresh)
     for row, name in enumerate(active):  # a loop over objects; each step is vectorised over M
         b, g = beliefs[name], rngs[name]
         idx = resample(weights[name], config.resampler, rng=g)
+        if b.log_context is not None:
+            prev_context[row] = b.log_context[idx]
         x = predict_positions(b.positions[idx], prediction_sigma(b.spec, config.prediction), rng=g)
         det = detections.get(b.class_name, np.empty((0, 3)))
         room_src, nb_src = sources(name)
@@ -458,12 +464,19 @@ def filter_step(
             rng=g,
         )
         if fresh.shape[0]:
-            x[g.permutation(m)[: fresh.shape[0]]] = fresh  # random distinct slots
+            slots = g.permutation(m)[: fresh.shape[0]]  # random distinct slots
+            x[slots] = fresh
+            prev_context[row, slots] = 0.0
         predicted[row] = x
 
     # Step 4: weights of all particles of all objects at once.
     weigher = _Weigher(beliefs, observation, detections, gamma, rooms, neighbour_particles, config)
     logw = weigher(active, predicted) if active else np.zeros((0, m))
+    log_context = weigher.log_context if active else np.zeros((0, m))
+    if not ccfg.compounding and active:
+        # The context enters each particle once: a surviving particle gets only the change since
+        # its last update, a fresh one (reinvigorated, no history) the whole context.
+        logw = logw - np.where(np.isfinite(prev_context) & np.isfinite(log_context), prev_context, 0.0)
     totals = logsumexp(logw, axis=1) if active else np.zeros(0)
 
     # Step 5: objects whose weights all vanished are re-drawn from their sources.
@@ -492,7 +505,8 @@ def filter_step(
             )
             predicted[row, : fresh.shape[0]] = fresh[:m]
         n_edges = weigher.n_edges
-        logw[rows] = weigher(reset, predicted[rows])
+        logw[rows] = weigher(reset, predicted[rows])  # all fresh: the full context, once
+        log_context[rows] = weigher.log_context
         weigher.n_edges = n_edges  # count each edge once in the diagnostics
         totals[rows] = logsumexp(logw[rows], axis=1)
         dead = ~np.isfinite(totals)
@@ -509,7 +523,7 @@ def filter_step(
             ess[name] = b.effective_sample_size()
             continue
         r = rows_of[name]
-        new[name] = b._with_normalised(predicted[r], logw[r] - totals[r])
+        new[name] = b._with_normalised(predicted[r], logw[r] - totals[r], log_context[r])
         ess[name] = new[name].effective_sample_size()
     return BeliefUpdate(
         beliefs=new,

@@ -103,12 +103,16 @@ class ObjectParticles:
     log_weights : (M,) log weights, normalised (``logsumexp(log_weights) == 0``).
     static : True for a landmark held fixed at its prior (mode ``"static"``): the filter neither
         predicts nor re-weights it, but it still acts as a neighbour of the others.
+    log_context : (M,) log context potential each particle received at its last update, or None
+        before the first; the non-compounding context (``ContextConfig.compounding = False``)
+        multiplies in only its change.
     """
 
     spec: ObjectSpec
     positions: NDArray[np.float64]
     log_weights: NDArray[np.float64]
     static: bool = False
+    log_context: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         pos = _as_points(self.positions, f"ObjectParticles({self.spec.name!r}).positions")
@@ -148,13 +152,29 @@ class ObjectParticles:
 
     def with_particles(self, positions: ArrayLike, log_weights: ArrayLike) -> ObjectParticles:
         """A copy with new particles (weights normalised), same spec and static flag."""
-        return replace(self, positions=np.asarray(positions, dtype=np.float64), log_weights=np.asarray(log_weights, dtype=np.float64))
+        return replace(
+            self,
+            positions=np.asarray(positions, dtype=np.float64),
+            log_weights=np.asarray(log_weights, dtype=np.float64),
+            log_context=None,
+        )
 
-    def _with_normalised(self, positions: NDArray[np.float64], log_weights: NDArray[np.float64]) -> ObjectParticles:
+    def _with_normalised(
+        self,
+        positions: NDArray[np.float64],
+        log_weights: NDArray[np.float64],
+        log_context: NDArray[np.float64] | None = None,
+    ) -> ObjectParticles:
         """Like :meth:`with_particles` for the filter's own output (finite (M, 3) positions and
         log weights already normalised), without re-checking them."""
         new = object.__new__(ObjectParticles)
-        for name, value in (("spec", self.spec), ("positions", positions), ("log_weights", log_weights), ("static", self.static)):
+        for name, value in (
+            ("spec", self.spec),
+            ("positions", positions),
+            ("log_weights", log_weights),
+            ("static", self.static),
+            ("log_context", log_context),
+        ):
             object.__setattr__(new, name, value)
         return new
 

@@ -291,6 +291,53 @@ class SearchAgent:
     ) -> NDArray[np.bool_]:
         return self.world.region.contains(T, points, self.class_of.get(name, name))
 
+    def coverage_view(
+        self, robot_xy: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
+        """Fallback when no GMM view is feasible: the reachable pose that sees most target mass.
+
+        A component mean can lie where no camera sees it (inside a bed box when the component
+        mixes particles on the bed and on the floor beside it); then every candidate of eq. 5 is
+        infeasible. Candidates here stand on circles (1.0, 1.6, 2.2 m) around the 8 heaviest
+        particles, face them with the head tilted toward them, must be collision-free and
+        reachable, and are scored by the target's belief mass inside their region E (ties: the
+        nearer one).
+
+        Returns
+        -------
+        ``(pose_xyyaw (3,), T_world_camera (4, 4), mass in E)`` or None if nothing is feasible or
+        no pose sees any mass.
+        """
+        robot = np.asarray(robot_xy, dtype=np.float64).reshape(2)
+        belief = self.target_belief
+        weights, points = belief.weights, belief.positions
+        anchors = points[np.argsort(-weights, kind="stable")[:8]]
+        angles = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+        rings = np.array([1.0, 1.6, 2.2])[:, None, None] * np.stack([np.cos(angles), np.sin(angles)], -1)
+        offsets = rings.reshape(-1, 2)  # (24, 2)
+        xy = (anchors[:, None, :2] + offsets[None]).reshape(-1, 2)
+        anchor = np.repeat(np.arange(anchors.shape[0]), offsets.shape[0])
+        distances = self.last_distances or self.world.navigation.distances_from(robot)
+        nav = distances.at(xy)
+        ok = np.flatnonzero((self.world.clearance_m(xy) > 0.0) & np.isfinite(nav))
+        if ok.size == 0:
+            return None
+        ok = ok[np.argsort(nav[ok], kind="stable")[:48]]  # the 48 nearest feasible ones
+        height = float(self.world.scene.sensor.camera_height_m)
+        best: tuple[float, float, NDArray[np.float64], NDArray[np.float64]] | None = None
+        for k in ok:  # <= 48 candidate poses, one batched ray cast each
+            target_point = anchors[anchor[k]]
+            yaw = float(np.arctan2(target_point[1] - xy[k, 1], target_point[0] - xy[k, 0]))
+            T = camera_pose(float(xy[k, 0]), float(xy[k, 1]), yaw, height,
+                            look_at_pitch(xy[k], height, target_point))
+            mass = float(weights[self.world.region.contains(T, points, self.target.class_name)].sum())
+            key = (mass, -float(nav[k]))
+            if mass > 0.0 and (best is None or key > (best[0], best[1])):
+                best = (mass, -float(nav[k]), np.array([xy[k, 0], xy[k, 1], yaw]), T)
+        if best is None:
+            return None
+        return best[2], best[3], best[0]
+
     def next_view(self, robot_xy: NDArray[np.float64]) -> ViewChoice:
         """Plan the next view pose from ``robot_xy`` (2,) [m] (one planning step).
 

@@ -358,9 +358,14 @@ def run_search(
             choice = agent.next_view(pose[:2])
             goal, T_next = choice.pose_xyyaw, choice.T_world_camera
         except NoFeasibleViewError:
-            logger.info("no feasible view; turning on the spot")
-            goal = pose + np.array([0.0, 0.0, scene.sensor.hfov_rad])
-            T_next = camera_pose(float(goal[0]), float(goal[1]), float(goal[2]), height)
+            fallback = agent.coverage_view(pose[:2])
+            if fallback is not None:
+                logger.info("no feasible GMM view; coverage fallback sees %.2f of the mass", fallback[2])
+                goal, T_next = fallback[0], fallback[1]
+            else:
+                logger.info("no feasible view; turning on the spot")
+                goal = pose + np.array([0.0, 0.0, scene.sensor.hfov_rad])
+                T_next = camera_pose(float(goal[0]), float(goal[1]), float(goal[2]), height)
         planning_s += time.perf_counter() - t_plan
         try:
             distances = agent.last_distances or world.navigation.distances_from(pose[:2])
