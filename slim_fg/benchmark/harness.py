@@ -40,26 +40,16 @@ import numpy as np
 from slim_fg import __version__
 from slim_fg.errors import SlimError
 from slim_fg.io_utils import atomic_write
+from slim_fg.search.methods import METHOD_NAMES as SEARCH_METHOD_NAMES
+from slim_fg.search.methods import METHODS as SEARCH_METHODS
 
 logger = logging.getLogger(__name__)
 
-#: Method names, in the column order of the paper's Table I.
-METHODS: tuple[str, ...] = (
-    "uds",
-    "ids-known-static",
-    "ids-known-dynamic",
-    "ids-unknown",
-    "ihs-unknown",
-)
+#: Method names, in the column order of the paper's Table I (defined by the search).
+METHODS: tuple[str, ...] = SEARCH_METHOD_NAMES
 
 #: Display names of :data:`METHODS` as the paper writes them.
-METHOD_LABELS: Mapping[str, str] = {
-    "uds": "UDS",
-    "ids-known-static": "IDS-Known-Static",
-    "ids-known-dynamic": "IDS-Known-Dynamic",
-    "ids-unknown": "IDS-Unknown",
-    "ihs-unknown": "IHS-Unknown",
-}
+METHOD_LABELS: Mapping[str, str] = {name: SEARCH_METHODS[name].label for name in METHODS}
 
 #: The paper's three targets (canonical vocabulary names).
 DEFAULT_TARGETS: tuple[str, ...] = ("cup", "laptop", "coffee machine")

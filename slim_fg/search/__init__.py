@@ -2,24 +2,40 @@
 
 Pipeline order: :class:`SearchWorld` (the map) -> :class:`SearchAgent` (beliefs and planner) ->
 :func:`run_search` / :func:`run_episode` (one simulated episode) -> :mod:`.plots`.
+Names load lazily, so ``slim_fg.search.methods`` stays light for the CLI and the benchmark.
 """
 
-from slim_fg.search.agent import AgentConfig, SearchAgent
-from slim_fg.search.episode import EpisodeConfig, EpisodeLog, run_episode, run_search
-from slim_fg.search.methods import METHOD_NAMES, METHODS, SearchMethod, get_method
-from slim_fg.search.world import SearchWorld, WorldConfig
+from __future__ import annotations
 
-__all__ = [
-    "METHODS",
-    "METHOD_NAMES",
-    "AgentConfig",
-    "EpisodeConfig",
-    "EpisodeLog",
-    "SearchAgent",
-    "SearchMethod",
-    "SearchWorld",
-    "WorldConfig",
-    "get_method",
-    "run_episode",
-    "run_search",
-]
+import importlib
+from typing import Any
+
+_EXPORTS: dict[str, str] = {
+    "METHODS": "slim_fg.search.methods",
+    "METHOD_NAMES": "slim_fg.search.methods",
+    "SearchMethod": "slim_fg.search.methods",
+    "get_method": "slim_fg.search.methods",
+    "SearchWorld": "slim_fg.search.world",
+    "WorldConfig": "slim_fg.search.world",
+    "AgentConfig": "slim_fg.search.agent",
+    "SearchAgent": "slim_fg.search.agent",
+    "EpisodeConfig": "slim_fg.search.episode",
+    "EpisodeLog": "slim_fg.search.episode",
+    "run_episode": "slim_fg.search.episode",
+    "run_search": "slim_fg.search.episode",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'slim_fg.search' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
