@@ -190,6 +190,30 @@ _DENSE_SHARE = 0.2
 _DENSE_PAIRS = 2**15
 
 
+def _mixture(
+    b: NDArray[np.float64],
+    in_: NDArray[np.bool_],
+    on_: NDArray[np.bool_],
+    contain: NDArray[np.bool_],
+    support: NDArray[np.bool_],
+    gauss: NDArray[np.float64],
+    disjoint_floor: float,
+) -> NDArray[np.float64]:
+    """Eq. 3's mixture sum_r B_r phi_r for particle pairs (any shape broadcasting with ``b``'s
+    relation axis 1 removed): 0/1 box predicates, the Proximity Gaussian, and
+    phi_Disjoint = max(1 - the others, disjoint_floor)."""
+    any_box = in_ | on_ | contain | support
+    result: NDArray[np.float64] = (
+        b[:, Relation.IN] * in_
+        + b[:, Relation.ON] * on_
+        + b[:, Relation.CONTAIN] * contain
+        + b[:, Relation.SUPPORT] * support
+        + b[:, Relation.PROXIMITY] * gauss
+        + b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, disjoint_floor)
+    )
+    return result
+
+
 def _dense_pair_potential(
     x_i: NDArray[np.float64],
     size_i: NDArray[np.float64],
@@ -208,12 +232,7 @@ def _dense_pair_potential(
         size_j[:, None, None, :],
         config.predicates.on_tolerance_m,
     )
-    b = belief[:, :, None, None]
-    any_box = in_ | on_ | contain | support
-    pot = b[:, Relation.IN] * in_ + b[:, Relation.ON] * on_ + b[:, Relation.CONTAIN] * contain
-    pot += b[:, Relation.SUPPORT] * support
-    pot += b[:, Relation.PROXIMITY] * gauss
-    pot += b[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - gauss, config.disjoint_floor)
+    pot = _mixture(belief[:, :, None, None], in_, on_, contain, support, gauss, config.disjoint_floor)
     result: NDArray[np.float64] = np.einsum("eml,el->em", pot, w_j)
     return result
 
@@ -273,16 +292,7 @@ def _pair_potential_chunk(
         in_, on_, contain, support = box_relation_masks(
             (dd[:, 0], dd[:, 1], dd[:, 2]), size_i[edge], size_j[edge], tol
         )
-        bs = belief[edge]
-        any_box = in_ | on_ | contain | support
-        exact = (
-            bs[:, Relation.IN] * in_
-            + bs[:, Relation.ON] * on_
-            + bs[:, Relation.CONTAIN] * contain
-            + bs[:, Relation.SUPPORT] * support
-            + bs[:, Relation.PROXIMITY] * g
-            + bs[:, Relation.DISJOINT] * np.maximum(1.0 - any_box - g, config.disjoint_floor)
-        )
+        exact = _mixture(belief[edge], in_, on_, contain, support, g, config.disjoint_floor)
         linear = b_d[edge] + (b_p[edge] - b_d[edge]) * gauss[edge, k, lj]
         correction = np.bincount(edge * m + k, weights=w_j[edge, lj] * (exact - linear), minlength=out.size)
         out += correction.reshape(out.shape)
