@@ -7,8 +7,7 @@ Names load lazily, so ``slim_fg.search.methods`` stays light for the CLI and the
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from slim_fg._lazy import lazy_exports
 
 _EXPORTS: dict[str, str] = {
     "METHODS": "slim_fg.search.methods",
@@ -28,14 +27,4 @@ _EXPORTS: dict[str, str] = {
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'slim_fg.search' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports("slim_fg.search", _EXPORTS, globals())
