@@ -82,16 +82,17 @@ class SearchWorld:
             RoomRegion(r.id, r.class_name, r.polygon, r.z_min, min(r.z_max, r.z_min + OBJECT_MAX_HEIGHT_M))
             for r in scene.rooms
         )
-        self.free_points = self._free_points(cfg.free_space_step_m)
+        self.floor_points, self.top_points = self._resting_points(cfg.free_space_step_m)
+        self.free_points = np.vstack([self.floor_points, self.top_points])
 
-    def _free_points(self, step: float) -> NDArray[np.float64]:
+    def _resting_points(self, step: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Where an object may rest: the floor and the tops of furniture, on an even lattice.
 
         Household objects stand on something (SLiM's particles are object centres): the
         lattice covers the floor inside the rooms (outside walls and obstacles) and the top
         face of every static box lower than :data:`OBJECT_MAX_HEIGHT_M`, ``step`` apart in x and
         y, each point :data:`RESTING_HEIGHT_M` above its surface. Uniform over the points is
-        uniform over the resting area.
+        uniform over the resting area. Returns the floor points (F, 3) and the top points (T, 3).
         """
         lo, hi = self.scene.bounds_min, self.scene.bounds_max
         xs = np.arange(lo[0] + step / 2, hi[0], step)
@@ -122,8 +123,7 @@ class SearchWorld:
         top_points = np.vstack(parts[1:]) if len(parts) > 1 else np.zeros((0, 3))
         floor_points = floor_points[self.scene.in_bounds(floor_points)]
         top_points = top_points[self.scene.in_bounds(top_points)] if top_points.shape[0] else top_points
-        self.floor_points, self.top_points = floor_points, top_points
-        return np.vstack([floor_points, top_points])
+        return floor_points, top_points
 
     def sample_free(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
         """``n`` resting points (n, 3) [m]: :data:`TOP_SHARE` of them on furniture tops (uniform
