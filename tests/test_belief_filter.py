@@ -41,6 +41,9 @@ def free_space(n: int, rng: np.random.Generator) -> np.ndarray:
 
 
 ENV = BeliefEnvironment(rooms=(ROOM,), free_space=free_space)
+#: Algorithm 1 as printed (compounding, unbounded context): the tests of the context's own
+#: strength use it; the default bounds the context (tests/test_belief_context_modes.py).
+PAPER = ParticleFilterConfig(context=ContextConfig.paper())
 CUP_ON_TABLE = DictRelationBeliefs({("cup", "table"): {"On": 1.0}})
 
 
@@ -72,7 +75,7 @@ def test_detected_table_and_cup_on_table_concentrate_cup_on_top(seed: int) -> No
     beliefs = _cup_and_table(seed)
     obs = Observation(POSE, (Detection("table", TABLE_AT),), region({"table": 10.0}))
     for _ in range(3):
-        beliefs = update_beliefs(beliefs, obs, CUP_ON_TABLE, environment=ENV, rng=rng)
+        beliefs = update_beliefs(beliefs, obs, CUP_ON_TABLE, environment=ENV, config=PAPER, rng=rng)
     cup = beliefs["cup"]
     on = relation_of(cup.positions, CUP.size_m, TABLE_AT, TABLE.size_m) == Relation.ON
     assert cup.weights[on].sum() > 0.3  # On the true box; the table's own belief is spread
@@ -138,7 +141,7 @@ def test_static_landmark_still_guides_the_target() -> None:
     )
     rng = np.random.default_rng(1)
     for _ in range(3):
-        beliefs = update_beliefs(beliefs, Observation(POSE), CUP_ON_TABLE, environment=ENV, rng=rng)
+        beliefs = update_beliefs(beliefs, Observation(POSE), CUP_ON_TABLE, environment=ENV, config=PAPER, rng=rng)
     on = relation_of(beliefs["cup"].positions, CUP.size_m, TABLE_AT, TABLE.size_m) == Relation.ON
     assert beliefs["cup"].weights[on].sum() > 0.85
 
@@ -150,7 +153,7 @@ def test_same_seed_same_particles_other_seed_differs() -> None:
         rng = np.random.default_rng(seed)
         beliefs = _cup_and_table(seed)
         for _ in range(2):
-            beliefs = update_beliefs(beliefs, obs, CUP_ON_TABLE, environment=ENV, rng=rng)
+            beliefs = update_beliefs(beliefs, obs, CUP_ON_TABLE, environment=ENV, config=PAPER, rng=rng)
         return beliefs
 
     a, b, c = run(5), run(5), run(6)
@@ -252,7 +255,7 @@ def test_representative_context_close_to_full() -> None:
 
 
 def test_representative_mode_finds_cup_on_table() -> None:
-    cfg = ParticleFilterConfig(context=ContextConfig(mode="representative", n_representatives=16))
+    cfg = ParticleFilterConfig(context=ContextConfig.paper(mode="representative", n_representatives=16))
     rng = np.random.default_rng(11)
     beliefs = _cup_and_table(11)
     obs = Observation(POSE, (Detection("table", TABLE_AT),), region({"table": 10.0}))
@@ -266,7 +269,7 @@ def test_room_in_relation_pulls_particles_into_room() -> None:
     env = BeliefEnvironment(rooms=(bedroom,), free_space=free_space)
     marginals = DictRelationBeliefs({("cup", "bedroom"): {"In": 1.0}})
     beliefs = initialize_beliefs([CUP], "unknown", free_space=free_space, rng=np.random.default_rng(0))
-    out = update_beliefs(beliefs, Observation(POSE), marginals, environment=env, rng=np.random.default_rng(1))
+    out = update_beliefs(beliefs, Observation(POSE), marginals, environment=env, config=PAPER, rng=np.random.default_rng(1))
     # Outside the room a particle keeps the pair floor 0.02: mass ~ 0.5 / (0.5 + 0.5 * 0.02).
     assert out["cup"].mass_in(bedroom) > 0.97
 

@@ -96,6 +96,17 @@ class MeasurementConfig:
         _check_number("MeasurementConfig", "detection_sigma_m", self.detection_sigma_m, 0.0, 1e3, open_low=True)
         _check_number("MeasurementConfig", "detection_size_factor", self.detection_size_factor, 0.0, 1e3)
 
+    @classmethod
+    def for_detector(cls, p_true_positive: float, p_false_positive: float, **kwargs: float) -> MeasurementConfig:
+        """The measurement model of a detector with these rates (one source of truth).
+
+        ``P_TP = p_true_positive``, ``P_FN = 1 - P_TP`` (a visible object missed),
+        ``P_FP = p_false_positive`` and ``P_TN = 1 - P_FP``, so the filter assumes exactly the
+        detector it has (:mod:`slim_fg.sim.profiles`). ``kwargs`` set the other fields.
+        """
+        tp, fp = float(p_true_positive), float(p_false_positive)
+        return cls(p_tp=tp, p_fn=1.0 - tp, p_fp=fp, p_tn=1.0 - fp, **kwargs)
+
 
 @dataclass(frozen=True)
 class ContextConfig:
@@ -119,13 +130,20 @@ class ContextConfig:
     mode : ``"full"`` sums over all M of j's particles (O(n K M^2)); ``"representative"`` over
         ``n_representatives`` particles systematically resampled from j's belief, each carrying
         1/C of its mass (O(n K M C)).
-    compounding : True (default, Algorithm 1 as printed): every update multiplies the whole
-        context in again, so a strong relation (laptop On bed, 0.7 against Disjoint 0.1) can regrow
-        a region that a negative view (P_FN / P_TN = 0.11) has just emptied within one update.
-        False: the context enters a particle's weight once and later updates multiply in only its
-        change (log phi_c now - log phi_c at the particle's last update; reinvigorated particles get
-        the whole context). On the apartment probe (3 targets, 28 episodes per method) neither
-        was better beyond the noise (success 0.39-0.46 both ways), so the paper's form stays.
+    compounding : True (Algorithm 1 as printed): every update multiplies the whole context in
+        again, so a strong relation (laptop On bed, 0.7 against Disjoint 0.1) can regrow a region
+        that a negative view (P_FN / P_TN = 0.11) has just emptied within one update, and it
+        outvotes repeated detections (an independent replay of 450 apartment episodes: the laptop
+        detected 2-5 times at its true place, the mass within 0.5 m still fell from 0.5 to 0 in
+        3-4 updates). False (default, a deliberate deviation): the context enters a particle's
+        weight once and later updates multiply in only its change (log phi_c now - log phi_c at
+        the particle's last update; reinvigorated particles get the whole context).
+    max_ratio : bound on the context's likelihood ratio per update: the context factor that one
+        update multiplies into the weights differs by at most this factor between any two
+        particles of an object (log factor shifted so its maximum is 0, clipped below at
+        ``-log max_ratio``). Default 10: one negative view of the noisy detector
+        (P_FN / P_TN = 0.1) or one detection (>= 90) already matches or beats it, so repeated
+        evidence always wins over a relation prior. ``inf`` = unbounded (the paper).
     n_representatives : C of the representative mode. Default 16.
     max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^17 = 1 MiB per
         float array; the dense path of clustered batches works in sub-batches of 2^15 pairs so
@@ -139,10 +157,16 @@ class ContextConfig:
     disjoint_floor: float = 1e-3
     pair_floor: float = 0.02
     mode: ContextMode = "full"
-    compounding: bool = True
+    compounding: bool = False
+    max_ratio: float = 10.0
     n_representatives: int = 16
     max_pairs_per_chunk: int = 2**17
     predicates: PredicateConfig = field(default_factory=PredicateConfig)
+
+    @classmethod
+    def paper(cls, **kwargs: object) -> ContextConfig:
+        """Algorithm 1 as printed: the context compounds at every update and is unbounded."""
+        return cls(compounding=True, max_ratio=float("inf"), **kwargs)  # type: ignore[arg-type]
 
     def __post_init__(self) -> None:
         _check_number("ContextConfig", "neighbour_threshold", self.neighbour_threshold, 0.0, 1.0)
@@ -150,6 +174,8 @@ class ContextConfig:
         _check_number("ContextConfig", "proximity_size_factor", self.proximity_size_factor, 0.0, 1e3)
         _check_number("ContextConfig", "disjoint_floor", self.disjoint_floor, 0.0, 1.0)
         _check_number("ContextConfig", "pair_floor", self.pair_floor, 0.0, 1.0)
+        if not (isinstance(self.max_ratio, int | float) and self.max_ratio >= 1.0):
+            raise ValueError(f"ContextConfig.max_ratio must be a number >= 1 (inf: unbounded), got {self.max_ratio!r}")
         if self.mode not in CONTEXT_MODES:
             raise ValueError(f"ContextConfig.mode must be one of {CONTEXT_MODES}, got {self.mode!r}")
         if not isinstance(self.n_representatives, int) or self.n_representatives < 1:

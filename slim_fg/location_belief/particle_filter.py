@@ -363,6 +363,22 @@ class _Weigher:
         return logm + logw
 
 
+def bounded_log_factor(log_factor: NDArray[np.float64], max_ratio: float) -> NDArray[np.float64]:
+    """A log factor per particle (S, M) whose ratio between any two particles of a row is bounded.
+
+    Each row is shifted so that its largest finite entry is 0, then clipped below at
+    ``-log max_ratio`` (``-inf`` entries too): multiplying it into the weights moves mass between
+    two particles by at most ``max_ratio``. ``max_ratio = inf`` returns the input unchanged.
+    """
+    if not np.isfinite(max_ratio):
+        return log_factor
+    finite = np.where(np.isfinite(log_factor), log_factor, -np.inf)
+    top = np.max(finite, axis=1, keepdims=True) if finite.shape[1] else np.zeros((finite.shape[0], 1))
+    top = np.where(np.isfinite(top), top, 0.0)
+    result: NDArray[np.float64] = np.maximum(log_factor - top, -np.log(max_ratio))
+    return result
+
+
 def filter_step(
     beliefs: Mapping[str, ObjectParticles],
     observation: Observation | None,
@@ -473,10 +489,15 @@ def filter_step(
     weigher = _Weigher(beliefs, observation, detections, gamma, rooms, neighbour_particles, config)
     logw = weigher(active, predicted) if active else np.zeros((0, m))
     log_context = weigher.log_context if active else np.zeros((0, m))
-    if not ccfg.compounding and active:
-        # The context enters each particle once: a surviving particle gets only the change since
-        # its last update, a fresh one (reinvigorated, no history) the whole context.
-        logw = logw - np.where(np.isfinite(prev_context) & np.isfinite(log_context), prev_context, 0.0)
+    if active:
+        applied = log_context
+        if not ccfg.compounding:
+            # The context enters each particle once: a surviving particle gets only the change
+            # since its last update, a fresh one (reinvigorated, no history) the whole context.
+            applied = log_context - np.where(
+                np.isfinite(prev_context) & np.isfinite(log_context), prev_context, 0.0
+            )
+        logw = logw - log_context + bounded_log_factor(applied, ccfg.max_ratio)
     totals = logsumexp(logw, axis=1) if active else np.zeros(0)
 
     # Step 5: objects whose weights all vanished are re-drawn from their sources.
@@ -507,6 +528,7 @@ def filter_step(
         n_edges = weigher.n_edges
         logw[rows] = weigher(reset, predicted[rows])  # all fresh: the full context, once
         log_context[rows] = weigher.log_context
+        logw[rows] += bounded_log_factor(weigher.log_context, ccfg.max_ratio) - weigher.log_context
         weigher.n_edges = n_edges  # count each edge once in the diagnostics
         totals[rows] = logsumexp(logw[rows], axis=1)
         dead = ~np.isfinite(totals)
