@@ -137,11 +137,15 @@ def test_make_record_checks_the_episode_fields():
     assert record["scene"] == "s" and record["scene_path"] == "s.yaml"
     assert record["search_time_s"] == 3.0 and record["wall_time_s"] == 0.25
     assert record["key"] == "s__cup__uds__t000"
+    timed = make_record(spec, {**good, "planning_times_s": [1, 0.5]}, 0.0)
+    assert timed["planning_times_s"] == [1.0, 0.5]
     for bad, message in [
         ({"success": 1}, "success must be a bool"),
         ({"views": 2.5}, "views must be an int"),
         ({"path_length_m": float("nan")}, "path_length_m must be finite"),
         ({"oracle_path_length_m": -1.0}, "oracle_path_length_m must be finite and >= 0"),
+        ({"planning_times_s": [0.1, -0.2]}, "planning_times_s must be a list of finite"),
+        ({"planning_times_s": 0.1}, "planning_times_s must be a list"),
     ]:
         with pytest.raises(BenchmarkError, match=message):
             make_record(spec, {**good, **bad}, 0.0)

@@ -12,7 +12,15 @@ from numpy.testing import assert_allclose
 from scipy import stats
 
 from slim_fg.benchmark.harness import load_records
-from slim_fg.benchmark.metrics import mean_interval, summarize, wilson_interval
+from slim_fg.benchmark.metrics import (
+    mean_interval,
+    planning_median_ms,
+    spl_value,
+    spl_values,
+    summarize,
+    summarize_cell,
+    wilson_interval,
+)
 from slim_fg.benchmark.report import markdown_table, write_report, write_tables
 
 FIXTURE = Path(__file__).parent / "data" / "bench" / "episodes_fixture.jsonl"
@@ -154,3 +162,112 @@ def test_write_report_writes_every_file(tmp_path):
     for path in paths:
         assert path.stat().st_size > 100
     assert (tmp_path / "paths.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- SPL and planning time ---------------------------------------------------------------------
+
+
+def _record(trial: int, success: bool, path: float, oracle=None, **extra) -> dict:
+    record = {
+        "key": f"tiny__cup__uds__t{trial:03d}",
+        "scene": "tiny",
+        "target": "cup",
+        "method": "uds",
+        "trial": trial,
+        "success": success,
+        "views": 3,
+        "search_time_s": 30.0,
+        "path_length_m": path,
+        **extra,
+    }
+    if oracle is not None:
+        record["oracle_path_length_m"] = oracle
+    return record
+
+
+@pytest.mark.parametrize(
+    ("success", "oracle", "path", "expected"),
+    [
+        (True, 4.0, 4.0, 1.0),  # drove the shortest path
+        (False, 4.0, 4.0, 0.0),  # a failure scores 0 whatever the path
+        (True, 4.0, 8.0, 0.5),  # twice the oracle
+        (True, 0.0, 0.0, 1.0),  # seen from the start pose
+        (True, 0.0, 3.0, 0.0),  # oracle 0 but drove 3 m
+        (True, 5.0, 2.5, 1.0),  # shorter than the oracle (seen earlier by luck): capped at 1
+    ],
+)
+def test_spl_value_of_one_episode(success, oracle, path, expected):
+    assert spl_value(success, oracle, path) == pytest.approx(expected, abs=1e-15)
+
+
+def test_spl_value_rejects_infinite_lengths():
+    with pytest.raises(ValueError, match="finite lengths"):
+        spl_value(True, math.inf, 3.0)
+
+
+def test_spl_mean_interval_and_unsearchable_records_left_out():
+    records = [
+        _record(0, True, 4.0, 4.0),  # 1
+        _record(1, False, 9.0, 4.0),  # 0
+        _record(2, True, 8.0, 4.0),  # 0.5
+        _record(3, False, 2.0, None, termination="unsearchable"),  # no oracle: left out
+        _record(4, True, 2.0),  # oracle missing: left out
+        _record(5, True, 2.0, math.inf),  # infinite oracle (Python API): left out
+    ]
+    assert_allclose(spl_values(records), [1.0, 0.0, 0.5])
+    cell = summarize_cell(records)
+    expected = mean_interval([1.0, 0.0, 0.5])
+    assert cell.spl is not None
+    assert (cell.spl.mean, cell.spl.low, cell.spl.high, cell.spl.n) == (
+        pytest.approx(0.5),
+        pytest.approx(expected.low),
+        pytest.approx(expected.high),
+        3,
+    )
+    assert cell.n == 6 and cell.n_unsearchable == 1
+    assert cell.oracle_ratio is not None and cell.oracle_ratio.n == 3  # inf oracle left out too
+    assert cell.planning_ms_median is None  # old records: no step times
+
+
+def test_spl_absent_without_oracle_data():
+    cell = summarize_cell([_record(0, True, 2.0), _record(1, False, 3.0)])
+    assert cell.spl is None and cell.oracle_ratio is None
+
+
+def test_planning_median_over_all_steps_of_the_cell():
+    records = [
+        _record(0, True, 4.0, 4.0, planning_times_s=[0.010, 0.030, 0.020]),
+        _record(1, True, 4.0, 4.0, planning_times_s=[0.100]),
+        _record(2, True, 4.0, 4.0, planning_times_s=[]),  # found from the start: no step
+        _record(3, True, 4.0, 4.0),  # an old record without the field
+    ]
+    median = summarize_cell(records).planning_ms_median
+    assert median is not None
+    # steps 10, 30, 20, 100 ms -> median 25 ms (not the median of the episodes' medians, 60 ms)
+    assert median.mean == pytest.approx(25.0) and median.n == 4
+    assert math.isnan(median.low) and math.isnan(median.high)
+    with pytest.raises(ValueError, match="planning_times_s"):
+        planning_median_ms([_record(0, True, 1.0, planning_times_s=[-1.0])])
+
+
+def test_tables_show_spl_and_planning(tmp_path):
+    records = [
+        _record(0, True, 4.0, 4.0, planning_times_s=[0.010, 0.020]),
+        _record(1, True, 8.0, 4.0, planning_times_s=[0.030]),
+    ]
+    cells = summarize(records)
+    lines = markdown_table(cells).splitlines()
+    assert "|  | SPL | 0.75 [-2.43, 3.93] |" in lines
+    assert "|  | Planning (ms, median) | 20.0 |" in lines
+    write_tables(cells, tmp_path)
+    with open(tmp_path / "table.csv", newline="") as handle:
+        (row,) = list(csv.DictReader(handle))
+    assert float(row["spl_mean"]) == pytest.approx(0.75)
+    assert float(row["planning_ms_median"]) == pytest.approx(20.0)
+    assert row["n_unsearchable"] == "0"
+    # the fixture's records carry no step times: the column stays empty, the row is not shown
+    write_tables(summarize(load_records(FIXTURE)), tmp_path)
+    with open(tmp_path / "table.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert all(r["planning_ms_median"] == "" for r in rows)
+    assert "Planning" not in (tmp_path / "table.md").read_text()

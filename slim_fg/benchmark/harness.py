@@ -371,8 +371,10 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
     ------
     BenchmarkError
         If a field of :data:`REQUIRED_EPISODE_FIELDS` is missing or invalid (``success`` not a
-        bool, ``views`` not an int >= 0, a time or length not a finite number >= 0), or
-        ``oracle_path_length_m`` is present and not a finite number >= 0.
+        bool, ``views`` not an int >= 0, a time or length not a finite number >= 0),
+        ``oracle_path_length_m`` is present and not a finite number >= 0, or
+        ``planning_times_s`` (optional, seconds per planning step) is not a list of finite
+        numbers >= 0.
     """
     if not isinstance(result, Mapping):
         raise BenchmarkError(f"episode {spec.key}: expected a dict, got {type(result).__name__}")
@@ -396,6 +398,17 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
         if not math.isfinite(value) or value < 0:
             raise BenchmarkError(f"episode {spec.key}: {name} must be finite and >= 0, got {value}")
         record[name] = float(value)
+    if record.get("planning_times_s") is not None:
+        times = record["planning_times_s"]
+        if not isinstance(times, list) or not all(
+            isinstance(t, int | float) and not isinstance(t, bool) and math.isfinite(t) and t >= 0
+            for t in times
+        ):
+            raise BenchmarkError(
+                f"episode {spec.key}: planning_times_s must be a list of finite seconds >= 0, "
+                f"got {times!r}"
+            )
+        record["planning_times_s"] = [float(t) for t in times]
     record.update(
         key=spec.key,
         scene=spec.scene,

@@ -17,6 +17,19 @@ distance travelled by the robot, and search success rate averaged across all tri
   oracle being the shortest path from the start to the first pose that sees the target; mean and
   t-interval over the trials that carry an oracle length > 0 (all trials, failed ones included,
   as above). Absent when no record carries ``oracle_path_length_m``.
+- **SPL** (beyond the paper; Anderson et al. 2018, "On Evaluation of Embodied Navigation
+  Agents", as Habitat computes it): per episode ``S * l / max(l, p)`` with ``S`` 1 for a success
+  and 0 otherwise, ``l`` the oracle path length and ``p`` the path driven; ``l = p = 0`` gives
+  ``S`` (found from the start pose). Mean and t-interval over the trials of the cell that carry a
+  finite oracle length (failed trials included, with SPL 0). A record whose oracle length is
+  missing, ``None`` (an "unsearchable" episode: no pose can detect the target, see
+  :func:`slim_fg.benchmark.harness.make_record`) or not finite is left out of the SPL mean, as an
+  episode without a shortest path is not a navigation episode; ``n_unsearchable`` counts the
+  unsearchable ones. Absent when no record has a finite oracle length.
+- **planning time** (beyond the paper): when records carry ``planning_times_s`` (seconds per
+  planning step), the median over all planning steps of all the cell's episodes, in
+  milliseconds (a point value, no interval: step times are not independent trials). Absent when
+  no record carries a step time.
 """
 
 from __future__ import annotations
@@ -36,6 +49,8 @@ METRICS: tuple[str, ...] = (
     "path_length_m",
     "success_rate",
     "oracle_ratio",
+    "spl",
+    "planning_ms_median",
 )
 
 #: Row labels as in the paper's Table I.
@@ -45,6 +60,8 @@ METRIC_LABELS: Mapping[str, str] = {
     "path_length_m": "Search Path (m)",
     "success_rate": "Success Rate",
     "oracle_ratio": "Path / Oracle",
+    "spl": "SPL",
+    "planning_ms_median": "Planning (ms, median)",
 }
 
 #: True where a larger value is better (used to mark the best method).
@@ -54,7 +71,12 @@ HIGHER_IS_BETTER: Mapping[str, bool] = {
     "path_length_m": False,
     "success_rate": True,
     "oracle_ratio": False,
+    "spl": True,
+    "planning_ms_median": False,
 }
+
+#: ``termination`` of an episode recorded although no reachable pose can detect its target.
+UNSEARCHABLE = "unsearchable"
 
 DEFAULT_CONFIDENCE = 0.95
 
@@ -65,7 +87,7 @@ class Interval:
 
     Attributes
     ----------
-    mean : point estimate.
+    mean : point estimate (for ``planning_ms_median``, the median, with NaN bounds).
     low, high : interval bounds (NaN where undefined, e.g. a t-interval from one value).
     n : number of values.
     confidence : coverage, e.g. 0.95.
@@ -154,6 +176,10 @@ class CellSummary:
     success_rate : Wilson interval.
     oracle_path_length_m : mean oracle path length [m] (None without oracle data).
     oracle_ratio : mean of ``path_length_m / oracle_path_length_m`` (None without oracle data).
+    spl : mean SPL over the trials with a finite oracle length (None without any).
+    planning_ms_median : median planning step time [ms] as an Interval with NaN bounds (``n``:
+        the number of steps); None when no record carries ``planning_times_s``.
+    n_unsearchable : trials recorded as unsearchable (``termination == "unsearchable"``).
     """
 
     scene: str
@@ -167,6 +193,9 @@ class CellSummary:
     success_rate: Interval
     oracle_path_length_m: Interval | None = None
     oracle_ratio: Interval | None = None
+    spl: Interval | None = None
+    planning_ms_median: Interval | None = None
+    n_unsearchable: int = 0
 
     def metric(self, name: str) -> Interval | None:
         """The interval of metric ``name`` (one of :data:`METRICS`)."""
@@ -177,13 +206,75 @@ class CellSummary:
 
 
 def oracle_ratios(records: Iterable[Mapping[str, Any]]) -> np.ndarray:
-    """(k,) ``path_length_m / oracle_path_length_m`` of the records with an oracle length > 0."""
+    """(k,) ``path_length_m / oracle_path_length_m`` of the records with a finite oracle > 0."""
     ratios = [
-        float(r["path_length_m"]) / float(r["oracle_path_length_m"])
+        float(r["path_length_m"]) / oracle
         for r in records
-        if r.get("oracle_path_length_m") is not None and float(r["oracle_path_length_m"]) > 0.0
+        if (oracle := _finite_oracle(r)) is not None and oracle > 0.0
     ]
     return np.asarray(ratios, dtype=np.float64)
+
+
+def _finite_oracle(record: Mapping[str, Any]) -> float | None:
+    """The record's oracle length [m] if it is a finite number >= 0, else None."""
+    value = record.get("oracle_path_length_m")
+    if value is None or isinstance(value, bool):
+        return None
+    oracle = float(value)
+    return oracle if math.isfinite(oracle) and oracle >= 0.0 else None
+
+
+def spl_value(success: bool, oracle_m: float, path_m: float) -> float:
+    """SPL of one episode: ``success * oracle / max(oracle, path)`` (Anderson et al. 2018).
+
+    Parameters
+    ----------
+    success : whether the episode found the target.
+    oracle_m : shortest path from the start to a pose that detects the target [m], finite >= 0.
+    path_m : path driven [m], finite >= 0.
+
+    Returns
+    -------
+    float in [0, 1]; 0 for a failure; 1 for a success with ``oracle_m == path_m == 0`` (target
+    seen from the start pose).
+    """
+    if not (math.isfinite(oracle_m) and oracle_m >= 0.0 and math.isfinite(path_m) and path_m >= 0.0):
+        raise ValueError(
+            f"spl_value needs finite lengths >= 0 [m], got oracle {oracle_m}, path {path_m}"
+        )
+    if not success:
+        return 0.0
+    longest = max(oracle_m, path_m)
+    return 1.0 if longest == 0.0 else oracle_m / longest
+
+
+def spl_values(records: Iterable[Mapping[str, Any]]) -> np.ndarray:
+    """(k,) SPL of the records with a finite oracle length >= 0 (see :func:`spl_value`)."""
+    values = [
+        spl_value(bool(r["success"]), oracle, float(r["path_length_m"]))
+        for r in records
+        if (oracle := _finite_oracle(r)) is not None
+    ]
+    return np.asarray(values, dtype=np.float64)
+
+
+def planning_median_ms(records: Iterable[Mapping[str, Any]]) -> Interval | None:
+    """Median planning step time [ms] over every ``planning_times_s`` entry of ``records``.
+
+    Returns an :class:`Interval` whose ``mean`` is the median, with NaN bounds and ``n`` the
+    number of steps; None when no record carries a step time (old records).
+    """
+    steps = [
+        float(t)
+        for r in records
+        for t in (r.get("planning_times_s") or ())
+    ]
+    if not steps:
+        return None
+    data = np.asarray(steps, dtype=np.float64)
+    if not np.all(np.isfinite(data)) or np.any(data < 0.0):
+        raise ValueError(f"planning_times_s must be finite and >= 0 [s], got {steps}")
+    return Interval(float(np.median(data)) * 1e3, math.nan, math.nan, int(data.size))
 
 
 def summarize_cell(
@@ -198,12 +289,9 @@ def summarize_cell(
         if (record["scene"], record["target"], record["method"]) != cell:
             raise ValueError(f"records of different cells: {cell} and {record.get('key')}")
     successes = int(sum(bool(r["success"]) for r in records))
-    oracle = [
-        float(r["oracle_path_length_m"])
-        for r in records
-        if r.get("oracle_path_length_m") is not None
-    ]
+    oracle = [v for r in records if (v := _finite_oracle(r)) is not None]
     ratios = oracle_ratios(records)
+    spl = spl_values(records)
     return CellSummary(
         scene=str(cell[0]),
         target=str(cell[1]),
@@ -216,6 +304,9 @@ def summarize_cell(
         success_rate=wilson_interval(successes, len(records), confidence),
         oracle_path_length_m=mean_interval(oracle, confidence) if oracle else None,
         oracle_ratio=mean_interval(ratios, confidence) if ratios.size else None,
+        spl=mean_interval(spl, confidence) if spl.size else None,
+        planning_ms_median=planning_median_ms(records),
+        n_unsearchable=sum(r.get("termination") == UNSEARCHABLE for r in records),
     )
 
 

@@ -8,7 +8,8 @@ Output, in the sweep folder:
   :mod:`slim_fg.benchmark.metrics`), the best mean of a row in bold.
 - ``table.csv``: one row per (scene, target, method) with ``n``, ``n_success`` and
   ``<metric>_mean``, ``<metric>_low``, ``<metric>_high`` for every metric (empty where
-  undefined), full float precision.
+  undefined), full float precision, then ``n_unsearchable`` and ``planning_ms_median`` (empty
+  without step times).
 - ``paths.png``: the paths of every method (columns) for every target (rows) in trial 0, on the
   map when the scene loader is available. ``metrics.png``: bars of each metric with their
   intervals. With several scenes these describe the first; ``paths_<scene>.png`` and
@@ -49,6 +50,8 @@ DECIMALS: Mapping[str, int] = {
     "path_length_m": 2,
     "success_rate": 2,
     "oracle_ratio": 2,
+    "spl": 2,
+    "planning_ms_median": 1,
 }
 
 CSV_METRICS: tuple[str, ...] = (
@@ -58,7 +61,11 @@ CSV_METRICS: tuple[str, ...] = (
     "success_rate",
     "oracle_path_length_m",
     "oracle_ratio",
+    "spl",
 )
+
+#: Single-value columns of ``table.csv`` after the interval columns.
+CSV_EXTRA: tuple[str, ...] = ("n_unsearchable", "planning_ms_median")
 
 
 def target_label(target: str) -> str:
@@ -118,7 +125,8 @@ def markdown_table(summaries: Sequence[CellSummary]) -> str:
         out.write(
             f"Trials per cell: {trials}. Entries: mean [95 % interval]; views, time and path "
             "are means over all trials (failed ones included), t-intervals; success rate with "
-            "its Wilson interval. Bold: best mean of the row.\n\n"
+            "its Wilson interval; SPL over the trials with a finite oracle path; planning: the "
+            "median step time, no interval. Bold: best mean of the row.\n\n"
         )
         out.write("| Target | Metric | " + " | ".join(method_label(m) for m in methods) + " |\n")
         out.write("|---|---|" + "---:|" * len(methods) + "\n")
@@ -161,6 +169,9 @@ def csv_rows(summaries: Sequence[CellSummary]) -> list[dict[str, Any]]:
             for part in ("mean", "low", "high"):
                 value = getattr(interval, part) if interval is not None else math.nan
                 row[f"{metric}_{part}"] = _csv_number(value)
+        row["n_unsearchable"] = cell.n_unsearchable
+        planning = cell.planning_ms_median
+        row["planning_ms_median"] = _csv_number(planning.mean) if planning is not None else ""
         rows.append(row)
     return rows
 
@@ -175,7 +186,7 @@ def write_tables(summaries: Sequence[CellSummary], out_dir: str | os.PathLike[st
     rows = csv_rows(summaries)
     fieldnames = ["scene", "target", "method", "n", "n_success"] + [
         f"{m}_{p}" for m in CSV_METRICS for p in ("mean", "low", "high")
-    ]
+    ] + list(CSV_EXTRA)
     with atomic_write(csv_path) as handle:
         writer = csv.DictWriter(handle, fieldnames=fieldnames, lineterminator="\n")
         writer.writeheader()
@@ -371,7 +382,7 @@ def plot_metrics(summaries: Sequence[CellSummary], out_path: str | os.PathLike[s
                 ax.set_title(target_label(target), fontsize=8)
             if j == 0:
                 ax.set_ylabel(METRIC_LABELS[metric], fontsize=7)
-            if metric == "success_rate":
+            if metric in ("success_rate", "spl"):
                 ax.set_ylim(0.0, 1.05)
     out = Path(out_path)
     with atomic_write(out, "wb") as handle:
