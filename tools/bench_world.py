@@ -10,6 +10,8 @@ is missing) it times
 * ``Detector.detect`` from random free camera poses (queries per second),
 * ``EffectiveRegion.contains`` on 10 000 random points (tests per second and points per second),
   against a reference that casts one ray per point in a Python loop,
+* ``EffectiveRegion.contains_many`` (100 pitched poses x 100 and x 1000 points) against the
+  loop over poses calling ``contains``,
 * one all-goals Dijkstra pass from the start pose (plus answering 10 000 goals), against one
   Dijkstra per goal for 50 goals,
 
@@ -198,6 +200,31 @@ def main(argv: list[str] | None = None) -> int:
             f"vectorised is {t_ref / t_near:.0f}x faster (same answers)",
         )
     )
+
+    # --- E of many poses at once: contains_many vs the per-pose loop ---------------------------
+    pitched = [
+        camera_pose(x, y, a, scene.sensor.camera_height_m, float(p))
+        for (x, y), a, p in zip(free[:100], yaws[:100], rng.uniform(-0.8, 0.8, 100))
+    ]
+    T_many = np.stack(pitched)
+    for n_points in (100, 1000):
+        cloud = points[:n_points]
+        t_many = best_of(
+            lambda cloud=cloud: region.contains_many(T_many, cloud, "sofa"), args.repeats
+        )
+        t_loop = best_of(
+            lambda cloud=cloud: [region.contains(T, cloud, "sofa") for T in T_many], args.repeats
+        )
+        many = region.contains_many(T_many, cloud, "sofa")
+        assert np.array_equal(many, np.stack([region.contains(T, cloud, "sofa") for T in T_many]))
+        rows.append(
+            (
+                f"EffectiveRegion.contains_many, {len(T_many)} poses x {n_points} points, sofa",
+                f"{t_many * 1e3:.2f} ms",
+                f"per-pose loop {t_loop * 1e3:.2f} ms: {t_loop / t_many:.1f}x faster "
+                f"(same answers; {100 * many.mean():.1f} % in E)",
+            )
+        )
 
     # --- all-goals distances --------------------------------------------------------------
     start = np.array(scene.start_pose[:2])

@@ -227,21 +227,34 @@ class BoxRaycaster:
     ) -> NDArray[np.bool_]:
         """Any-hit test of many segments in one open3d call (``test_occlusions``).
 
+        Each segment has its own start, so segments seen from many camera poses (e.g.
+        :meth:`slim_fg.sim.detector.EffectiveRegion.contains_many`) go in one call.
+
         Parameters
         ----------
-        origins : (n, 3) or (3,) segment starts [m].
+        origins : (n, 3) segment starts [m], one per segment, or (3,) one start for all.
         segments : (n, 3) segment vectors [m] (start -> end).
 
         Returns
         -------
         (n,) bool, True where a surface lies on ``origin + t * segment`` for some t in [0, 1].
+
+        Raises
+        ------
+        ValueError
+            If ``origins`` is neither (3,), (1, 3) nor (n, 3) for the n segments.
         """
         segments = np.asarray(segments, dtype=np.float64).reshape(-1, 3)
         n = segments.shape[0]
+        starts = np.asarray(origins, dtype=np.float64)
+        if starts.shape not in ((3,), (1, 3), (n, 3)):
+            raise ValueError(
+                f"origins must have shape (3,) or ({n}, 3) for {n} segments, got {starts.shape}"
+            )
         if n == 0 or self._geometry_id is None:
             return np.zeros(n, dtype=bool)
         rays = np.empty((n, 6), dtype=np.float32)
-        rays[:, :3] = origins
+        rays[:, :3] = starts
         rays[:, 3:] = segments
         result = self._scene.test_occlusions(self._o3d.core.Tensor(rays), tnear=0.0, tfar=1.0)
         return np.asarray(result.numpy(), dtype=bool)

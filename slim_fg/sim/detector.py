@@ -351,6 +351,178 @@ class EffectiveRegion:
         inside[index[test][blocked]] = False
         return inside
 
+    # --- batched forms ------------------------------------------------------------------------
+    #: Pose x point pairs handled per chunk by :meth:`contains_many` / :meth:`contains_pairs`
+    #: (bounds the temporaries to roughly 100 bytes per pair, about 25 MB at 2^18).
+    max_pairs_per_chunk: int = 2**18
+    #: Relative slack of the range and frustum prefilter of :meth:`contains_many` (rounding is
+    #: ~1e-15 relative); the exact tests follow on the survivors.
+    _SLACK = 1e-9
+
+    @staticmethod
+    def _check_poses(T_world_camera: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+        """``T_world_camera`` as a finite (n, 4, 4) float array, else ValueError naming it."""
+        T = np.asarray(T_world_camera, dtype=np.float64)
+        if T.ndim != 3 or T.shape[1:] != (4, 4):
+            raise ValueError(f"{name} must have shape (n, 4, 4), got {T.shape}")
+        if not np.all(np.isfinite(T)):
+            raise ValueError(f"{name} must be finite, got NaN or inf entries")
+        return T
+
+    def contains_many(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64], class_name: str
+    ) -> NDArray[np.bool_]:
+        """E of many camera poses for the same points: all pose x point pairs at once.
+
+        Row k equals ``self.contains(T_world_camera[k], points, class_name)`` exactly (the same
+        floating-point steps). The cheap filters (bounds, range, frustum) run in numpy over all
+        pairs; the surviving segments of a chunk go to ONE any-hit ray cast (one origin per
+        segment). Pairs are processed in chunks of at most :attr:`max_pairs_per_chunk`.
+
+        Parameters
+        ----------
+        T_world_camera : (n, 4, 4) finite camera poses.
+        points : (m, 3) world points [m].
+        class_name : a vocabulary class or a size class (as in :meth:`contains`).
+
+        Returns
+        -------
+        (n, m) bool, True where point j is in E of pose k.
+
+        Raises
+        ------
+        ValueError
+            If ``T_world_camera`` is not a finite (n, 4, 4) array or ``points`` not (m, 3).
+        """
+        T = self._check_poses(T_world_camera, "T_world_camera")
+        pts = _check_points(points)
+        n, m = T.shape[0], pts.shape[0]
+        inside = np.zeros((n, m), dtype=bool)
+        if n == 0 or m == 0:
+            return inside
+        canonical, size_class = self.resolve(class_name)
+        # Filter 4 (scene bounds) depends on the point only: once for all poses.
+        columns = np.flatnonzero(
+            np.all((pts >= self._bounds_min) & (pts <= self._bounds_max), axis=1)
+        )
+        if columns.size == 0:
+            return inside
+        # Range and frustum prefilter on the (poses, points) grid, coordinate by coordinate (no
+        # (k, m, 3) array), with a slack far above rounding (1e-9 relative): the exact tests of
+        # contains() repeat on the survivors, so the answer does not depend on the prefilter.
+        max_range = self.sensor.range_for(size_class)
+        lo2 = self.sensor.min_range_m**2 * (1.0 - self._SLACK)
+        hi2 = max_range**2 * (1.0 + self._SLACK)
+        tol = self._SLACK * max_range  # [m]
+        tan_h, tan_v = self.camera.tan_half_h, self.camera.tan_half_v
+        chunk_points = min(columns.size, self.max_pairs_per_chunk)
+        chunk_poses = max(1, self.max_pairs_per_chunk // chunk_points)
+        origins, rotations = T[:, :3, 3], T[:, :3, :3]
+        for p0 in range(0, columns.size, chunk_points):  # chunks, not points
+            cols = columns[p0 : p0 + chunk_points]
+            sub = pts[cols]
+            for k0 in range(0, n, chunk_poses):  # chunks, not poses
+                o, R = origins[k0 : k0 + chunk_poses], rotations[k0 : k0 + chunk_poses]
+                d = [sub[None, :, a] - o[:, a, None] for a in range(3)]  # 3 x (k, mc) [m]
+                squared = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                cam = [d[0] * R[:, 0, a, None] + d[1] * R[:, 1, a, None] + d[2] * R[:, 2, a, None]
+                       for a in range(3)]  # fmt: skip
+                near = (squared >= lo2) & (squared <= hi2) & (cam[0] > -tol)
+                near &= np.abs(cam[1]) <= cam[0] * tan_h + tol
+                near &= np.abs(cam[2]) <= cam[0] * tan_v + tol
+                flat = np.flatnonzero(near)
+                pose, col = np.divmod(flat, cols.size)
+                pose += k0
+                delta = sub[col] - origins[pose]
+                seen = self._pairs_in_region(origins, rotations, pose, delta, canonical, size_class)
+                inside[pose[seen], cols[col[seen]]] = True
+        return inside
+
+    def contains_pairs(
+        self, T_world_camera: NDArray[np.float64], points: NDArray[np.float64], class_name: str
+    ) -> NDArray[np.bool_]:
+        """E tested pair by pair: point i against pose i (each pair its own pose).
+
+        Element i equals ``self.contains(T_world_camera[i], points[i:i + 1], class_name)[0]``
+        exactly; the survivors of the cheap filters of a chunk of pairs go to one ray cast.
+
+        Parameters
+        ----------
+        T_world_camera : (n, 4, 4) finite camera poses.
+        points : (n, 3) world points [m], one per pose.
+        class_name : a vocabulary class or a size class (as in :meth:`contains`).
+
+        Returns
+        -------
+        (n,) bool.
+
+        Raises
+        ------
+        ValueError
+            On shapes other than (n, 4, 4) and (n, 3) with the same n.
+        """
+        T = self._check_poses(T_world_camera, "T_world_camera")
+        pts = _check_points(points)
+        if pts.shape[0] != T.shape[0]:
+            raise ValueError(
+                f"points must have one row per pose: {T.shape[0]} poses, got {pts.shape[0]} points"
+            )
+        inside = np.zeros(pts.shape[0], dtype=bool)
+        if pts.shape[0] == 0:
+            return inside
+        canonical, size_class = self.resolve(class_name)
+        rows = np.flatnonzero(np.all((pts >= self._bounds_min) & (pts <= self._bounds_max), axis=1))
+        for r0 in range(0, rows.size, self.max_pairs_per_chunk):  # chunks, not pairs
+            index = rows[r0 : r0 + self.max_pairs_per_chunk]
+            origins = T[index, :3, 3]
+            pose = np.arange(index.size)
+            inside[index] = self._pairs_in_region(
+                origins, T[index, :3, :3], pose, pts[index] - origins, canonical, size_class
+            )
+        return inside
+
+    def _pairs_in_region(
+        self,
+        origins: NDArray[np.float64],
+        rotations: NDArray[np.float64],
+        pose: NDArray[np.int64],
+        delta: NDArray[np.float64],
+        canonical: str | None,
+        size_class: str,
+    ) -> NDArray[np.bool_]:
+        """Filters 1-3 of E for pairs already inside the scene bounds.
+
+        Parameters
+        ----------
+        origins : (n, 3) optical centres [m]; rotations : (n, 3, 3) camera-to-world rotations.
+        pose : (s,) pose index of each pair; delta : (s, 3) its point minus its origin [m].
+
+        Returns
+        -------
+        (s,) bool. The arithmetic repeats :meth:`contains` step for step, so both agree bit for
+        bit (einsum over rows for the squared distance, the rotation applied as ``delta @ R``).
+        """
+        squared = np.einsum("ij,ij->i", delta, delta)
+        min_range = self.sensor.min_range_m
+        max_range = self.sensor.range_for(size_class)
+        index = np.flatnonzero((squared >= min_range * min_range) & (squared <= max_range**2))
+        rays = delta[index]
+        p_cam = np.einsum("sj,sjk->sk", rays, rotations[pose[index]])
+        in_view = self.camera.in_frustum_camera(p_cam)
+        index, rays = index[in_view], rays[in_view]
+        inside = np.zeros(delta.shape[0], dtype=bool)
+        if index.size == 0:
+            return inside
+        distance = np.sqrt(squared[index])
+        reach = distance - self.visibility_margin_m
+        test = reach > 0.0
+        segments = rays[test] * (reach[test] / distance[test])[:, None]
+        caster = self.geometry.raycaster_without(canonical)
+        blocked = caster.any_hit(origins[pose[index[test]]], segments)
+        inside[index] = True
+        inside[index[test][blocked]] = False
+        return inside
+
     def region_test(self, T_world_camera: NDArray[np.float64]) -> RegionTest:
         """E of one pose as a :data:`slim_fg.observation.RegionTest` callable."""
         return partial(self.contains, _check_pose(T_world_camera).copy())
