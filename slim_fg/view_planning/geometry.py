@@ -1,8 +1,8 @@
 """Camera geometry shared by the planner stages: planar poses -> T_world_camera, and a frustum E.
 
-The planner moves a camera at a fixed height ``h`` [m] with a horizontal optical axis (the
-simulated Fetch head camera has no tilt), so a view pose is a planar pose ``(x, y, yaw)``
-[m, m, rad]. Camera convention (``slim_fg.observation``): the camera looks along its own +x axis,
+The planner moves a camera at a fixed height ``h`` [m]; a view pose is a planar pose
+``(x, y, yaw)`` [m, m, rad] of the base plus a head tilt (pitch, positive looks down) toward the
+point the view is for (:func:`look_at_pitch`). Camera convention (``slim_fg.observation``): the camera looks along its own +x axis,
 z up.
 
 :class:`SensorGeometry` holds what the pose optimisation needs of the effective observation
@@ -21,15 +21,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 __all__ = [
+    "MAX_PITCH_RAD",
     "RegionFn",
     "SensorGeometry",
     "camera_poses",
+    "look_at_pitch",
     "wrap_angle",
 ]
 
 #: ``(T_world_camera (4, 4), points (n, 3) [m], class name) -> bool (n,)``: the effective
 #: observation region E of that camera pose for objects of that class (e.g.
 #: ``slim_fg.sim.detector``'s ``effective_region``).
+#: Largest head tilt [rad] (positive looks down); the Fetch head tilts further, 0.8 rad suffices
+#: to see a table top from 0.6 m.
+MAX_PITCH_RAD = 0.8
+
 RegionFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray[np.bool_]]
 
 
@@ -38,28 +44,58 @@ def wrap_angle(angle: NDArray[np.float64] | float) -> NDArray[np.float64]:
     return np.asarray((np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi, dtype=np.float64)
 
 
-def camera_poses(poses_xyyaw: NDArray[np.float64], camera_height_m: float) -> NDArray[np.float64]:
-    """Planar view poses -> camera transforms.
+def look_at_pitch(
+    camera_xy: NDArray[np.float64], camera_height_m: float, point: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Head tilt [rad] (positive looks down) that points cameras at ``camera_xy`` toward points.
+
+    Parameters
+    ----------
+    camera_xy : (2,) or (n, 2) camera positions [m].
+    camera_height_m : optical-centre height [m].
+    point : (3,) or (n, 3) points to look at [m].
+
+    Returns
+    -------
+    () or (n,) pitch, clipped to +-:data:`MAX_PITCH_RAD`.
+    """
+    xy = np.asarray(camera_xy, dtype=np.float64)
+    p = np.asarray(point, dtype=np.float64)
+    horizontal = np.linalg.norm(p[..., :2] - xy[..., :2], axis=-1)
+    pitch = np.arctan2(camera_height_m - p[..., 2], np.maximum(horizontal, 1e-6))
+    return np.asarray(np.clip(pitch, -MAX_PITCH_RAD, MAX_PITCH_RAD), dtype=np.float64)
+
+
+def camera_poses(
+    poses_xyyaw: NDArray[np.float64],
+    camera_height_m: float,
+    pitch_rad: float | NDArray[np.float64] = 0.0,
+) -> NDArray[np.float64]:
+    """Planar view poses (and head tilts) -> camera transforms.
 
     Parameters
     ----------
     poses_xyyaw : (n, 3) or (3,) rows ``(x [m], y [m], yaw [rad])``, world frame.
     camera_height_m : height of the optical centre above the floor [m].
+    pitch_rad : scalar or (n,) head tilt [rad], positive looks down (0: level camera).
 
     Returns
     -------
-    (n, 4, 4) or (4, 4) ``T_world_camera``: rotation about z by yaw, translation (x, y, h).
+    (n, 4, 4) or (4, 4) ``T_world_camera``: ``Rz(yaw) @ Ry(pitch)``, translation (x, y, h); the
+    same transform as :func:`slim_fg.sim.detector.camera_poses`.
     """
     poses = np.asarray(poses_xyyaw, dtype=np.float64)
     single = poses.ndim == 1
     poses = np.atleast_2d(poses)
     if poses.shape[1] != 3:
         raise ValueError(f"poses_xyyaw must have shape (n, 3), got {np.shape(poses_xyyaw)}")
+    pitch = np.broadcast_to(np.asarray(pitch_rad, dtype=np.float64), (poses.shape[0],))
     c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    cp, sp = np.cos(pitch), np.sin(pitch)
     T = np.zeros((poses.shape[0], 4, 4))
-    T[:, 0, 0], T[:, 0, 1] = c, -s
-    T[:, 1, 0], T[:, 1, 1] = s, c
-    T[:, 2, 2] = 1.0
+    T[:, 0, 0], T[:, 0, 1], T[:, 0, 2] = c * cp, -s, c * sp
+    T[:, 1, 0], T[:, 1, 1], T[:, 1, 2] = s * cp, c, s * sp
+    T[:, 2, 0], T[:, 2, 2] = -sp, cp
     T[:, 0, 3], T[:, 1, 3], T[:, 2, 3] = poses[:, 0], poses[:, 1], camera_height_m
     T[:, 3, 3] = 1.0
     return T[0] if single else T
