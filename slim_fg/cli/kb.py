@@ -39,7 +39,7 @@ def register(subparsers: Any) -> None:
     build.add_argument("corpus", nargs="*", metavar="CORPUS", help="corpus files (.gz is fine)")
     build.add_argument(
         "--format",
-        choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet"),
+        choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor"),
         default=None,
         help="corpus format (default: detected from each file)",
     )
@@ -53,6 +53,20 @@ def register(subparsers: Any) -> None:
         "--vocabulary", default=None, metavar="V", help="vocabulary YAML (default: bundled)"
     )
     build.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    build.add_argument(
+        "--sources",
+        default=None,
+        metavar="S,S",
+        help="only corpora of these sources (captions, query-counts, conceptnet, procthor); "
+        "e.g. --sources captions for the caption-only KB",
+    )
+    build.add_argument(
+        "--weight",
+        default=None,
+        metavar="S=W,S=W",
+        help="source weights, e.g. procthor=1,captions=1,conceptnet=0.5 "
+        "(default: the bundled KB's weights; unlisted sources weigh 1)",
+    )
     build.add_argument(
         "--skip-bad-lines",
         action="store_true",
@@ -93,8 +107,29 @@ def _build(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from slim_fg.knowledge_base import build_knowledge_base, bundled_corpora, save_knowledge_base
+    from slim_fg.knowledge_base.corpus import detect_format
+    from slim_fg.knowledge_base.sources import (
+        DEFAULT_WEIGHTS,
+        SOURCE_OF_FORMAT,
+        SourceWeights,
+        parse_sources,
+    )
 
-    corpora = [Path(p) for p in args.corpus] if args.corpus else bundled_corpora()
+    sources = parse_sources(args.sources) if args.sources is not None else None
+    weights = SourceWeights.parse(args.weight) if args.weight is not None else DEFAULT_WEIGHTS
+    if not args.corpus:
+        corpora = bundled_corpora(sources)
+    else:
+        corpora = [Path(p) for p in args.corpus]
+        if sources is not None:
+            corpora = [
+                p for p in corpora
+                if SOURCE_OF_FORMAT[args.format or detect_format(p, args.text_column)] in sources
+            ]
+            if not corpora:
+                from slim_fg.errors import CorpusError
+
+                raise CorpusError(f"--sources {args.sources}: none of the given corpora is of these sources")
     out = Path(args.out)
     bar = None
     progress = None
@@ -113,6 +148,7 @@ def _build(args: argparse.Namespace) -> int:
             skip_bad_lines=args.skip_bad_lines,
             name=args.name or out.stem,
             progress=progress,
+            weights=weights,
         )
     finally:
         if bar is not None:
@@ -123,6 +159,15 @@ def _build(args: argparse.Namespace) -> int:
             print(
                 f"slim-fg kb build: skipped {info['lines_skipped']} malformed line(s) "
                 f"of {info['file']}",
+                file=sys.stderr,
+            )
+        unmapped = info.get("unmapped")
+        if unmapped:
+            top = sorted(unmapped.items(), key=lambda kv: (-kv[1], kv[0]))
+            print(
+                f"slim-fg kb build: {info['file']}: {len(unmapped)} type(s) without a vocabulary "
+                f"class, {sum(unmapped.values()):g} count(s) not used: "
+                + ", ".join(f"{name} {n:g}" for name, n in top),
                 file=sys.stderr,
             )
     n = len(kb.classes)
@@ -178,4 +223,9 @@ def _show(args: argparse.Namespace) -> int:
     if args.pair:
         counts = records[0]["counts"]
         print("counts: " + ", ".join(f"{lab} {counts[lab]:g}" for lab in RELATIONS))
+        for source, part in records[0].get("sources", {}).items():
+            print(
+                f"  {source:<12} weight {part['weight']:g}, share {part['share']:.2f}: "
+                + ", ".join(f"{lab} {part['counts'][lab]:g}" for lab in RELATIONS[:5])
+            )
     return 0

@@ -4,6 +4,11 @@ Input: corpus files (:mod:`slim_fg.knowledge_base.corpus`), a vocabulary and a
 :class:`~slim_fg.knowledge_base.relation_counts.KnowledgeConfig`. Output: a
 :class:`~slim_fg.knowledge_base.store.KnowledgeBase` with full provenance.
 
+Each corpus belongs to a source (:mod:`slim_fg.knowledge_base.sources`: captions, query counts,
+ConceptNet, ProcTHOR); the merged counts are ``sum_s w_s * counts_s`` and each source's own
+relation counts are kept in the KB (``source_counts``), so ``kb show`` can say where a number
+comes from.
+
 Records are cut into chunks of :data:`CHUNK_RECORDS`, each chunk is mined on its own (in this
 process for ``jobs=1``, in ``jobs`` worker processes otherwise) and the chunk counts are merged
 in file order, so every ``jobs`` gives the same counts and the same KB bytes.
@@ -22,16 +27,21 @@ from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from slim_fg.errors import CorpusError, KnowledgeBaseError
 from slim_fg.knowledge_base.corpus import (
     CorpusReader,
     CorpusSpec,
     ReadStats,
     TextBlock,
+    detect_format,
     file_sha256,
     open_corpus,
     parse_text_block,
 )
+from slim_fg.knowledge_base.procthor import load_procthor_mapping, mine_placements
 from slim_fg.knowledge_base.relation_counts import (
     KnowledgeConfig,
     MinedCounts,
@@ -39,8 +49,10 @@ from slim_fg.knowledge_base.relation_counts import (
     mine_captions,
     mine_conceptnet,
     mine_query_counts,
+    pair_relation_counts,
     score_relations,
 )
+from slim_fg.knowledge_base.sources import DEFAULT_WEIGHTS, SOURCE_OF_FORMAT, SourceWeights
 from slim_fg.knowledge_base.store import KnowledgeBase, tool_version
 from slim_fg.paths import knowledge_dir
 from slim_fg.vocabulary import Vocabulary, load_vocabulary
@@ -57,18 +69,25 @@ def bundled_corpus_dir() -> Path:
     return knowledge_dir() / "corpus"
 
 
-def bundled_corpora() -> list[Path]:
-    """The bundled corpus files (``knowledge/corpus/*.gz``), sorted by name.
+def bundled_corpora(sources: Sequence[str] | None = None) -> list[Path]:
+    """The bundled corpus files: ``knowledge/corpus/*.gz`` then ``knowledge/corpus/procthor/*.json``,
+    each group sorted by name; with ``sources``, only the files of those sources.
 
     Raises
     ------
     CorpusError
-        If the folder holds no corpus file.
+        If the folder holds no corpus file (of the given sources).
     """
     folder = bundled_corpus_dir()
-    files = sorted(p for p in folder.glob("*.gz") if p.is_file()) if folder.is_dir() else []
+    files = []
+    if folder.is_dir():
+        files = sorted(p for p in folder.glob("*.gz") if p.is_file())
+        files += sorted(p for p in (folder / "procthor").glob("*.json") if p.is_file())
+    if sources is not None:
+        files = [p for p in files if SOURCE_OF_FORMAT[detect_format(p)] in sources]
     if not files:
-        raise CorpusError(f"{folder}: no bundled corpus files (*.gz) found")
+        wanted = f" of source(s) {', '.join(sources)}" if sources is not None else ""
+        raise CorpusError(f"{folder}: no bundled corpus files{wanted} found")
     return files
 
 
@@ -95,6 +114,8 @@ def _mine(kind: str, chunk: list[Any], matcher: PhraseMatcher, vocabulary: Vocab
         return mine_captions(matcher, chunk)
     if kind == "query-counts":
         return mine_query_counts(matcher, chunk)
+    if kind == "placements":
+        return mine_placements(vocabulary, load_procthor_mapping(), chunk)
     return mine_conceptnet(vocabulary, chunk)
 
 
@@ -139,7 +160,7 @@ def _mine_reader(
         if reader.stats.records == 0:
             raise reader.empty_error()
         return total
-    if pool is None or kind == "conceptnet":
+    if pool is None or kind in ("conceptnet", "placements"):
         for chunk in _chunks(reader.records()):
             total.merge(_mine(kind, chunk, matcher, vocabulary))
             if progress is not None:
@@ -185,6 +206,7 @@ def build_knowledge_base(
     skip_bad_lines: bool = False,
     name: str = "default",
     progress: ProgressCallback | None = None,
+    weights: SourceWeights = DEFAULT_WEIGHTS,
 ) -> KnowledgeBase:
     """Mine ``corpora`` and return the knowledge base.
 
@@ -199,6 +221,8 @@ def build_knowledge_base(
     skip_bad_lines : skip and count malformed lines instead of raising.
     name : the KB's name.
     progress : called with the number of records after each chunk.
+    weights : the weight of each source (:class:`SourceWeights`); the KB's counts are
+        ``sum_s w_s * counts_s``. A source with one corpus kind and weight 1 is unchanged.
 
     Raises
     ------
@@ -218,7 +242,7 @@ def build_knowledge_base(
     # Open every corpus first, so that a bad file fails before any mining.
     readers = [open_corpus(spec, skip_bad_lines=skip_bad_lines) for spec in specs]
     matcher = PhraseMatcher.build(vocab.classes, max_gap=config.max_gap_words)
-    total = MinedCounts()
+    per_source: dict[str, MinedCounts] = {}
     corpus_info = []
     pool: ProcessPoolExecutor | None = None
     try:
@@ -236,27 +260,34 @@ def build_knowledge_base(
                 raise KnowledgeBaseError(
                     f"{reader.path}: a mining worker process died ({exc}); retry with jobs=1"
                 ) from exc
-            total.merge(mined)
-            corpus_info.append(
-                {
-                    "file": reader.path.name,
-                    "format": reader.format,
-                    "sha256": file_sha256(reader.path),
-                    "lines_read": reader.stats.lines_read,
-                    "lines_skipped": reader.stats.lines_skipped,
-                    "records": reader.stats.records,
-                }
-            )
+            per_source.setdefault(SOURCE_OF_FORMAT[reader.format], MinedCounts()).merge(mined)
+            info: dict[str, Any] = {
+                "file": reader.path.name,
+                "format": reader.format,
+                "sha256": file_sha256(reader.path),
+                "lines_read": reader.stats.lines_read,
+                "lines_skipped": reader.stats.lines_skipped,
+                "records": reader.stats.records,
+            }
+            if reader.kind == "placements":
+                info["unmapped"] = {k: _plain(v) for k, v in sorted(mined.unmapped.items())}
+            corpus_info.append(info)
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
+    total = MinedCounts()
+    for source in sorted(per_source):  # a fixed order: the same bytes for any corpus order
+        total.merge(per_source[source].scaled(weights.weight(source)))
     scores = score_relations(total, vocab, config)
     provenance = {
         "tool": "slim-fg",
         "tool_version": tool_version(),
         "captions": total.captions,
         "corpora": corpus_info,
+        "sources": {s: {"weight": weights.weight(s)} for s in sorted(per_source)},
     }
+    k = len(vocab)
+    source_counts = {s: _source_relation_counts(per_source[s], k) for s in sorted(per_source)}
     return KnowledgeBase(
         name=name,
         vocabulary=vocab,
@@ -269,7 +300,21 @@ def build_knowledge_base(
         config=config.to_dict(),
         provenance=provenance,
         vocabulary_sha256=vocab.sha256,
+        source_counts=source_counts,
     )
+
+
+def _source_relation_counts(mined: MinedCounts, k: int) -> NDArray[np.float64]:
+    """(K, K, 6) one source's relation counts; ConceptNet "i AtLocation j" weight as In(i, j)."""
+    counts = pair_relation_counts(mined, k)
+    for (x, y), w in sorted(mined.conceptnet.items()):
+        counts[x, y, 0] += w
+        counts[y, x, 2] += w
+    return counts
+
+
+def _plain(value: float) -> int | float:
+    return int(value) if float(value).is_integer() else float(value)
 
 
 def iter_records(paths: Iterable[str | Path], **kwargs: Any) -> Iterator[Any]:

@@ -11,6 +11,9 @@ stream of records, in file order, of one of three kinds (:data:`FORMAT_KIND`):
 ``"conceptnet"``
     ``(start, end, weight)`` triples of English ConceptNet ``AtLocation`` edges
     (``/c/en/x<TAB>/c/en/y<TAB>weight``), the concepts as plain phrases (``"coffee maker"``).
+``"placements"``
+    :class:`~slim_fg.knowledge_base.procthor.PlacementRecord` s of a ProcTHOR receptacles or
+    placement-annotations file (checked whole when the reader is opened).
 
 Bad input raises :class:`~slim_fg.errors.CorpusError` naming ``file`` or ``file:line``: an
 unreadable, binary, corrupt-gzip or empty file always; a malformed line unless
@@ -32,11 +35,19 @@ from pathlib import Path
 from typing import IO, Any, Literal
 
 from slim_fg.errors import CorpusError
+from slim_fg.knowledge_base.procthor import (
+    PlacementRecord,
+    load_procthor_mapping,
+    looks_like_procthor,
+    parse_procthor_file,
+)
 
-CorpusKind = Literal["captions", "query-counts", "conceptnet"]
+CorpusKind = Literal["captions", "query-counts", "conceptnet", "placements"]
 
 #: Every format name accepted by ``--format``.
-CORPUS_FORMATS: tuple[str, ...] = ("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet")
+CORPUS_FORMATS: tuple[str, ...] = (
+    "coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor",
+)
 
 #: What kind of records each format yields.
 FORMAT_KIND: dict[str, CorpusKind] = {
@@ -46,6 +57,7 @@ FORMAT_KIND: dict[str, CorpusKind] = {
     "text": "captions",
     "query-counts": "query-counts",
     "conceptnet": "conceptnet",
+    "procthor": "placements",
 }
 
 #: Column names tried, in order, when a CSV corpus is read without ``text_column``.
@@ -158,7 +170,8 @@ def _stem_suffix(path: Path) -> str:
 def detect_format(path: str | Path, text_column: str | None = None) -> str:
     """Guess the format of a corpus file from its name and first lines.
 
-    Rules, in order: ``.json`` or a first character ``{``/``[`` -> ``coco-json``; a first line
+    Rules, in order: a JSON object shaped like a ProcTHOR file (``{"Type": {"Type": {"count"``
+    or a first key ``instances`` / ``inKitchens`` ...) -> ``procthor``; ``.json`` or a first character ``{``/``[`` -> ``coco-json``; a first line
     ``/c/..<TAB>/c/..<TAB>weight`` -> ``conceptnet``; ``text<TAB>number`` (or the header
     ``query<TAB>count``) -> ``query-counts``; ``.csv``, or a comma-separated header naming the
     text column -> ``csv``; any other line with a tab -> ``tsv``; else ``text``.
@@ -172,6 +185,8 @@ def detect_format(path: str | Path, text_column: str | None = None) -> str:
     text = _check_text_head(path, _read_head(path))
     stripped = text.lstrip("\ufeff \t\r\n")
     suffix = _stem_suffix(path)
+    if looks_like_procthor(stripped):
+        return "procthor"
     if suffix == ".json" or stripped[:1] in ("{", "["):
         return "coco-json"
     first = stripped.splitlines()[0] if stripped else ""
@@ -240,6 +255,12 @@ class CorpusReader:
             )
         self.kind: CorpusKind = FORMAT_KIND[self.format]
         self.stats = ReadStats()
+        # ProcTHOR files are small and checked whole here, so a bad one fails before any mining.
+        self._placements: list[PlacementRecord] = (
+            parse_procthor_file(self.path, self._read_all(), load_procthor_mapping())
+            if self.format == "procthor"
+            else []
+        )
 
     # ----------------------------------------------------------------- helpers
     def _bad(self, where: str, reason: str) -> None:
@@ -290,6 +311,7 @@ class CorpusReader:
             "text": self._text,
             "query-counts": self._query_counts,
             "conceptnet": self._conceptnet,
+            "procthor": self._procthor,
         }[self.format]
         for record in reader():
             self.stats.records += 1
@@ -345,7 +367,12 @@ class CorpusReader:
 
     def empty_error(self) -> CorpusError:
         """The error for a file that yielded no record."""
-        what = {"captions": "captions", "query-counts": "query counts", "conceptnet": "edges"}
+        what = {
+            "captions": "captions",
+            "query-counts": "query counts",
+            "conceptnet": "edges",
+            "placements": "placement counts",
+        }
         return CorpusError(
             f"{self.path}: empty corpus: no {what[self.kind]} found "
             f"({self.stats.lines_read} lines read, {self.stats.lines_skipped} skipped, "
@@ -394,14 +421,22 @@ class CorpusReader:
             lineno = line_numbers[-1] if line_numbers else 1
             raise CorpusError(f"{self.path}:{lineno}: malformed CSV ({exc})") from exc
 
-    def _coco_json(self) -> Iterator[str]:
+    def _read_all(self) -> bytes:
+        """The whole (decompressed) file."""
         handle = _open_binary(self.path)
         try:
-            raw = handle.read()
+            return handle.read()
         except (OSError, EOFError, zlib.error) as exc:
             raise CorpusError(f"{self.path}: corrupt or truncated data ({exc})") from exc
         finally:
             handle.close()
+
+    def _procthor(self) -> Iterator[PlacementRecord]:
+        self.stats.lines_read = len(self._placements)
+        yield from self._placements
+
+    def _coco_json(self) -> Iterator[str]:
+        raw = self._read_all()
         try:
             data = json.loads(raw.decode("utf-8-sig"))
         except UnicodeDecodeError as exc:

@@ -329,6 +329,7 @@ class MinedCounts:
     mentions : ``c -> n`` captions naming class ``c``.
     cooccurrence : ``(a, b) -> n`` (a < b) captions naming both.
     conceptnet : ``(x, y) -> w`` summed ConceptNet AtLocation weights of "x AtLocation y".
+    unmapped : name -> count of a structured corpus's names with no vocabulary class (ProcTHOR).
     captions : caption (or query) records mined.
     """
 
@@ -337,6 +338,7 @@ class MinedCounts:
     mentions: Counter[int] = field(default_factory=Counter)
     cooccurrence: Counter[tuple[int, int]] = field(default_factory=Counter)
     conceptnet: Counter[tuple[int, int]] = field(default_factory=Counter)
+    unmapped: Counter[str] = field(default_factory=Counter)
     captions: int = 0
 
     def merge(self, other: MinedCounts) -> None:
@@ -346,7 +348,27 @@ class MinedCounts:
         self.mentions.update(other.mentions)
         self.cooccurrence.update(other.cooccurrence)
         self.conceptnet.update(other.conceptnet)
+        self.unmapped.update(other.unmapped)
         self.captions += other.captions
+
+    def scaled(self, weight: float) -> MinedCounts:
+        """A copy with every count multiplied by ``weight`` (a source's weight); ``weight == 1``
+        returns the counts unchanged (same numbers, so a one-source KB keeps its bytes)."""
+        if weight == 1:
+            return self
+
+        def scale(counter: Counter[Any]) -> Counter[Any]:
+            return Counter({key: value * weight for key, value in counter.items()})
+
+        return MinedCounts(
+            matches=scale(self.matches),
+            denominators=scale(self.denominators),
+            mentions=scale(self.mentions),
+            cooccurrence=scale(self.cooccurrence),
+            conceptnet=scale(self.conceptnet),
+            unmapped=Counter(self.unmapped),
+            captions=self.captions,
+        )
 
 
 def mine_captions(matcher: PhraseMatcher, captions: Iterable[str]) -> MinedCounts:
@@ -700,6 +722,33 @@ def _object_relatedness(
     return rho_obj + rho_room + rho_room.T
 
 
+def _match_matrix(mined: MinedCounts, k: int) -> NDArray[np.float64]:
+    """(N_PATTERNS, K, K) relation matches by pattern."""
+    m = np.zeros((N_PATTERNS, k, k))
+    for (p, x, y), n in sorted(mined.matches.items()):
+        m[p, x, y] += n
+    return m
+
+
+def pair_relation_counts(mined: MinedCounts, k: int) -> NDArray[np.float64]:
+    """(K, K, 6) relation counts of every ordered pair, RELATIONS order, Disjoint 0.
+
+    ``In[i, j] = #"i in j" + #"j containing i"``, ``On[i, j] = #"i on j" + #"j topped with i"``,
+    ``Contain[i, j] = In[j, i]``, ``Support[i, j] = On[j, i]``, ``Proximity`` both directions.
+    """
+    m = _match_matrix(mined, k)
+    c_in = m[P_IN] + m[P_CONTAIN].T
+    c_on = m[P_ON] + m[P_SUPPORT].T
+    counts = np.zeros((k, k, N_RELATIONS))
+    counts[..., 0] = c_in
+    counts[..., 1] = c_on
+    counts[..., 2] = c_in.T
+    counts[..., 3] = c_on.T
+    counts[..., 4] = m[P_PROX] + m[P_PROX].T
+    counts[np.eye(k, dtype=bool)] = 0.0
+    return counts
+
+
 def score_relations(
     mined: MinedCounts, vocabulary: Vocabulary, config: KnowledgeConfig
 ) -> RelationScores:
@@ -725,9 +774,7 @@ def score_relations(
     """
     classes = vocabulary.classes
     k = len(classes)
-    m = np.zeros((N_PATTERNS, k, k))
-    for (p, x, y), n in sorted(mined.matches.items()):
-        m[p, x, y] += n
+    m = _match_matrix(mined, k)
     d = np.zeros((3, k))
     for (p, y), n in sorted(mined.denominators.items()):
         d[p, y] += n
@@ -742,9 +789,8 @@ def score_relations(
     for (x, y), w in sorted(mined.conceptnet.items()):
         cn[x, y] += w
 
-    c_in = m[P_IN] + m[P_CONTAIN].T
-    c_on = m[P_ON] + m[P_SUPPORT].T
-    c_px = m[P_PROX] + m[P_PROX].T
+    counts = pair_relation_counts(mined, k)
+    c_in, c_on, c_px = counts[..., 0], counts[..., 1], counts[..., 4]
     den = np.stack(
         [d[P_IN] + m[P_CONTAIN].sum(axis=1), d[P_ON] + m[P_SUPPORT].sum(axis=1), d[P_PROX]]
     )
@@ -755,12 +801,6 @@ def score_relations(
             if i != j:
                 valid[i, j] = valid_relations(ci, cj)
 
-    counts = np.zeros((k, k, N_RELATIONS))
-    counts[..., 0] = c_in
-    counts[..., 1] = c_on
-    counts[..., 2] = c_in.T
-    counts[..., 3] = c_on.T
-    counts[..., 4] = c_px
     support_f = counts[..., :5].sum(axis=-1)
     n_min = np.minimum.outer(mentions, mentions)
     n_pair = np.maximum(cooc, support_f)
@@ -881,6 +921,7 @@ __all__ = [
     "mine_captions",
     "mine_conceptnet",
     "mine_query_counts",
+    "pair_relation_counts",
     "score_relations",
     "tokenize",
     "valid_relations",

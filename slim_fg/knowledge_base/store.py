@@ -14,7 +14,12 @@ File format (``schema_version`` 1; documented in ``docs/knowledge_base.md``)::
                     "sha256", "lines_read", "lines_skipped", "records"}, ...]},
      "class_stats": [{"name", "mentions", "denominators": {"In", "On", "Proximity"}}, ...],
      "pairs": [{"subject", "object", "support", "counts": [6], "frequencies": [6],
-                "distribution": [6]}, ...]}
+                "distribution": [6]}, ...],
+     "source_counts": [{"source", "subject", "object", "counts": [6]}, ...]}
+
+``source_counts`` (optional; KBs built from several sources) holds each source's own, unweighted
+relation counts of the pairs where it has any, subject before object in class order; the
+weights are in ``provenance.sources``.
 
 ``pairs`` holds each unordered pair once, subject before object in class order; the reversed
 pair is its inverse (In <-> Contain, On <-> Support). The file is written atomically, with no
@@ -64,6 +69,8 @@ class KnowledgeBase:
     config : the mining and smoothing settings (a plain dict, as stored).
     provenance : corpora, checksums, line counts, tool version (a plain dict, as stored).
     vocabulary_sha256 : hash of the vocabulary file the KB was built with.
+    source_counts : source name -> (K, K, 6) that source's unweighted relation counts (empty for
+        a KB file without them).
     """
 
     name: str
@@ -77,6 +84,7 @@ class KnowledgeBase:
     config: dict[str, Any] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
     vocabulary_sha256: str = ""
+    source_counts: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     _index: dict[str, int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -95,6 +103,16 @@ class KnowledgeBase:
             value = value.copy()
             value.setflags(write=False)
             object.__setattr__(self, attr, value)
+        frozen = {}
+        for source, array in self.source_counts.items():
+            value = np.array(array, dtype=np.float64)
+            if value.shape != (k, k, N_RELATIONS):
+                raise KnowledgeBaseError(
+                    f"source_counts[{source!r}]: expected shape {(k, k, N_RELATIONS)}, got {value.shape}"
+                )
+            value.setflags(write=False)
+            frozen[source] = value
+        object.__setattr__(self, "source_counts", frozen)
         object.__setattr__(self, "_index", {n: i for i, n in enumerate(self.vocabulary.names)})
 
     # --------------------------------------------------------------- lookups
@@ -166,13 +184,30 @@ class KnowledgeBase:
         )
         return np.array(self.distribution_array[np.ix_(idx, idx)])
 
+    def source_breakdown(self, subject: str, obj: str) -> dict[str, dict[str, Any]]:
+        """Per source: ``weight``, its own ``counts`` by relation and its ``share`` of the pair's
+        weighted relation matches (``w_s * support_s / sum_s' w_s' support_s'``, 0 if none)."""
+        i, j = self._pair(subject, obj)
+        weights = {s: float(v.get("weight", 1.0)) for s, v in self.provenance.get("sources", {}).items()}
+        support = {s: float(c[i, j, :5].sum()) for s, c in self.source_counts.items()}
+        total = sum(weights.get(s, 1.0) * n for s, n in support.items())
+        return {
+            s: {
+                "weight": weights.get(s, 1.0),
+                "counts": {label: _number(v) for label, v in zip(RELATIONS, c[i, j])},
+                "share": weights.get(s, 1.0) * support[s] / total if total > 0 else 0.0,
+            }
+            for s, c in self.source_counts.items()
+        }
+
     def pair_record(self, subject: str, obj: str) -> dict[str, Any]:
-        """``{"subject", "object", "frequencies", "counts", "support"}`` with canonical names.
+        """``{"subject", "object", "frequencies", "counts", "support"}`` with canonical names, and
+        ``"sources"`` (:meth:`source_breakdown`) when the KB keeps per-source counts.
 
         ``frequencies`` is the smoothed distribution (the values F_CS uses).
         """
         i, j = self._pair(subject, obj)
-        return {
+        record = {
             "subject": self.classes[i],
             "object": self.classes[j],
             "frequencies": {
@@ -181,6 +216,9 @@ class KnowledgeBase:
             "counts": {label: _number(v) for label, v in zip(RELATIONS, self.counts_array[i, j])},
             "support": int(self.support_array[i, j]),
         }
+        if self.source_counts:
+            record["sources"] = self.source_breakdown(subject, obj)
+        return record
 
 
 def _newer_vocabulary_hint(phrase: str) -> str:
@@ -225,7 +263,7 @@ def kb_to_dict(kb: KnowledgeBase) -> dict[str, Any]:
                     "distribution": [_json_number(v) for v in kb.distribution_array[i, j]],
                 }
             )
-    return {
+    data = {
         "format": KB_FORMAT,
         "schema_version": KB_SCHEMA_VERSION,
         "name": kb.name,
@@ -247,6 +285,19 @@ def kb_to_dict(kb: KnowledgeBase) -> dict[str, Any]:
         ],
         "pairs": pairs,
     }
+    source_rows = [
+        {
+            "source": source,
+            "subject": names[i],
+            "object": names[j],
+            "counts": [_json_number(v) for v in array[i, j]],
+        }
+        for source, array in kb.source_counts.items()
+        for i, j in zip(*np.nonzero(np.triu(array.sum(axis=-1) > 0, 1)))
+    ]
+    if source_rows:
+        data["source_counts"] = source_rows
+    return data
 
 
 def _dumps(data: dict[str, Any]) -> str:
@@ -388,6 +439,11 @@ def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
     provenance = data.get("provenance", {})
     _require(isinstance(config, dict), f"{source}: config", "expected an object")
     _require(isinstance(provenance, dict), f"{source}: provenance", "expected an object")
+    source_counts = _source_counts(data.get("source_counts", []), index, k, source)
+    if isinstance(data.get("provenance"), dict) and isinstance(data["provenance"].get("sources"), dict):
+        for name in data["provenance"]["sources"]:
+            source_counts.setdefault(name, np.zeros((k, k, N_RELATIONS)))
+        source_counts = dict(sorted(source_counts.items()))
     vocab_info = data.get("vocabulary", {})
     sha = vocab_info.get("sha256", "") if isinstance(vocab_info, dict) else ""
     return KnowledgeBase(
@@ -402,7 +458,24 @@ def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
         config=config,
         provenance=provenance,
         vocabulary_sha256=str(sha),
+        source_counts=source_counts,
     )
+
+
+def _source_counts(rows: Any, index: dict[str, int], k: int, source: str) -> dict[str, NDArray[np.float64]]:
+    """The optional ``source_counts`` rows -> source -> (K, K, 6) (reverse pairs inverted)."""
+    _require(isinstance(rows, list), f"{source}: source_counts", "expected a list")
+    out: dict[str, NDArray[np.float64]] = {}
+    for r, entry in enumerate(rows):
+        where = f"{source}: source_counts[{r}]"
+        _require(isinstance(entry, dict) and isinstance(entry.get("source"), str), where,
+                 "expected an object with a 'source' name")
+        i, j = index.get(entry.get("subject"), -1), index.get(entry.get("object"), -1)
+        _require(i >= 0 and j >= 0 and i < j, where, "subject/object must be two classes in class order")
+        vec = np.array(_vector(entry.get("counts"), f"{where}.counts"))
+        array = out.setdefault(entry["source"], np.zeros((k, k, N_RELATIONS)))
+        array[i, j], array[j, i] = vec, vec[INVERSE_INDEX]
+    return out
 
 
 def load_knowledge_base(path: str | Path | None = None) -> KnowledgeBase:
