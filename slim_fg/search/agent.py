@@ -36,23 +36,14 @@ from slim_fg.scene.navigation import DistanceField
 from slim_fg.search.methods import SearchMethod
 from slim_fg.search.world import SearchWorld
 from slim_fg.sim.detector import camera_pose
-from slim_fg.view_planning.geometry import SensorGeometry
+from slim_fg.view_planning.geometry import (  # re-export: look_at_pitch lives there now
+    MAX_PITCH_RAD,  # noqa: F401
+    SensorGeometry,
+    look_at_pitch,
+)
 from slim_fg.view_planning.next_view import PlannerConfig, ViewChoice, select_next_view
 
 logger = logging.getLogger(__name__)
-
-#: Largest head tilt [rad] (positive looks down); the Fetch head tilts further, 0.8 rad suffices
-#: to see a table top from 0.6 m.
-MAX_PITCH_RAD = 0.8
-
-
-def look_at_pitch(
-    camera_xy: NDArray[np.float64], camera_height_m: float, point: NDArray[np.float64]
-) -> float:
-    """Tilt [rad] (positive down) that points a camera at ``camera_xy`` toward a 3-D point."""
-    horizontal = float(np.linalg.norm(np.asarray(point[:2]) - np.asarray(camera_xy[:2])))
-    pitch = float(np.arctan2(camera_height_m - float(point[2]), max(horizontal, 1e-6)))
-    return float(np.clip(pitch, -MAX_PITCH_RAD, MAX_PITCH_RAD))
 
 
 @dataclass(frozen=True)
