@@ -41,11 +41,12 @@ from slim_fg.relation_graph.marginals import (
 )
 from slim_fg.scene.model import Scene, SceneObject
 from slim_fg.scene.navigation import path_length_m, travel_time_s
-from slim_fg.search.agent import AgentConfig, SearchAgent, look_at_pitch
+from slim_fg.search.agent import AgentConfig, SearchAgent
 from slim_fg.search.methods import SearchMethod, get_method
 from slim_fg.search.world import SearchWorld, WorldConfig
 from slim_fg.seeding import make_rng
 from slim_fg.sim.detector import Detector, camera_pose
+from slim_fg.sim.sanity import nearest_detecting_path_m
 from slim_fg.view_planning.next_view import NoFeasibleViewError
 from slim_fg.vocabulary import load_vocabulary
 
@@ -238,32 +239,13 @@ def oracle_path_length(
 ) -> float:
     """Shortest path [m] from the start to the nearest pose that can detect the target.
 
-    Candidate positions are the free navigation cells within the target's effective range,
-    the camera facing the target; they are tried in order of path length (one all-goals pass),
-    in chunks, until one sees the target (detectable before P_TP). ``inf`` if none does.
+    :func:`slim_fg.sim.sanity.nearest_detecting_path_m` on the world's navigation grid: free
+    cells within the target's effective range, tried in order of path length, the camera facing
+    the target with the head tilted toward it, until one sees it (detectable before P_TP).
+    ``inf`` if none does (the same test ``slim-fg scene check`` applies to every placement).
     """
-    nav = world.navigation
-    start = np.asarray(scene.start_pose[:2], dtype=np.float64)
-    field_ = nav.distances_from(start)
-    max_range = world.region.max_range_m(target.class_name)
-    free_idx = np.argwhere(nav.free)
-    xy = nav.cell_center(free_idx)
-    centre = np.asarray(target.box.center, dtype=np.float64)
-    near = np.linalg.norm(xy - centre[:2], axis=1) <= max_range
-    xy = xy[near]
-    if xy.shape[0] == 0:
-        return float("inf")
-    dist = field_.at(xy)
-    order = np.argsort(dist, kind="stable")
-    order = order[np.isfinite(dist[order])]
-    index = detector.object_ids.index(target.id)
-    height = float(scene.sensor.camera_height_m)
-    for k in order[:4000]:  # sorted by path length; stops at the first pose that sees the target
-        yaw = float(np.arctan2(centre[1] - xy[k, 1], centre[0] - xy[k, 0]))
-        T = camera_pose(xy[k, 0], xy[k, 1], yaw, height, look_at_pitch(xy[k], height, centre))
-        if detector.detectable(T)[index]:
-            return float(dist[k])
-    return float("inf")
+    field_ = world.navigation.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    return nearest_detecting_path_m(detector, target.id, world.navigation, field_)
 
 
 # --- the loop ------------------------------------------------------------------------------

@@ -1,52 +1,279 @@
-"""Sensing and distance sanity of a scene: is the start free, and can every target be found?
+"""Can every target placement be found? Detectability of a placement from reachable poses.
 
-Input: a :class:`slim_fg.scene.model.Scene`. Output: a :class:`WorldSanityReport` listing, for
-every placement of every target, how many free view poses reachable from the start see it
-(detector geometry, before P_TP) and the shortest path to one of them.
+Input: a :class:`slim_fg.scene.model.Scene` (with its geometry and navigation grid).
+Output: per target placement a :class:`PlacementDetectability` (the shortest path from the start
+to a pose that detects the target there, ``inf`` if none, and why not), and a
+:class:`WorldSanityReport` that adds whether the start pose is free.
 
-Candidate view poses stand on rings around the target (radii from ``min_range_m`` + 0.2 m to the
-class's effective range, 24 bearings each) and face the target with a level camera at the
-sensor's height. This is a cross-check of the world geometry (navigation grid + ray-cast
-detector), independent of the scene loader's own validation.
+A placement is *detectable* when some free cell of the navigation grid, reachable from the
+scene's start pose and within the class's effective range of the target's centre, gives a camera
+pose (at the sensor's height, facing the target, head tilted toward its centre by
+:func:`look_at_pitch`, at most :data:`MAX_HEAD_PITCH_RAD`) from which the simulated detector
+detects the target (:meth:`slim_fg.sim.detector.Detector.detectable`, geometry only, before
+P_TP). The cells are tried in order of path length from the start, so the first hit is the
+oracle's shortest path (:func:`nearest_detecting_path_m`; the search's
+``slim_fg.search.episode.oracle_path_length`` calls it). This one test serves the oracle, the
+scene importer (which drops undetectable placements), ``slim-fg scene check`` (which rejects
+them) and the benchmark (which skips placements marked unsearchable).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
-from slim_fg.scene.model import Scene
-from slim_fg.scene.navigation import NavigationGrid
+from slim_fg.scene.model import Box, Scene, SceneObject
+from slim_fg.scene.navigation import DistanceField, NavigationGrid
 from slim_fg.scene.voxel_map import WorldGeometry
-from slim_fg.sim.detector import Detector, camera_poses
+from slim_fg.sim.detector import Detector, camera_pose
+
+#: Largest head tilt [rad] (either way) the robot can look at an object with.
+MAX_HEAD_PITCH_RAD = 0.8
+#: At most this many candidate poses (the nearest by path) are tried per placement: the oracle's
+#: cap, so that "detectable" and "finite oracle" agree.
+MAX_DETECTION_POSES = 4000
+#: A box whose bottom lies at most this far above a placement's top covers it ("under") [m].
+COVER_GAP_M = 0.6
+
+
+def look_at_pitch(
+    camera_xy: NDArray[np.float64], camera_height_m: float, point: NDArray[np.float64]
+) -> float:
+    """Tilt [rad] (positive down) that points a camera at ``camera_xy`` toward a 3-D point.
+
+    Parameters
+    ----------
+    camera_xy : (2,) camera position in the floor plane [m].
+    camera_height_m : optical-centre height [m].
+    point : (3,) the point to look at [m].
+
+    Returns
+    -------
+    Pitch [rad], clipped to +-:data:`MAX_HEAD_PITCH_RAD`.
+    """
+    horizontal = float(np.linalg.norm(np.asarray(point[:2]) - np.asarray(camera_xy[:2])))
+    pitch = float(np.arctan2(camera_height_m - float(point[2]), max(horizontal, 1e-6)))
+    return float(np.clip(pitch, -MAX_HEAD_PITCH_RAD, MAX_HEAD_PITCH_RAD))
+
+
+def detects_from(
+    detector: Detector, object_index: int, xy: NDArray[np.float64], camera_height_m: float
+) -> NDArray[np.bool_]:
+    """(n,) True where a camera at ``xy`` facing object ``object_index``, tilted toward it, detects it.
+
+    Parameters
+    ----------
+    detector : the trial's detector (the object at the placement under test).
+    object_index : index into ``detector.object_ids``.
+    xy : (n, 2) camera positions [m].
+    camera_height_m : optical-centre height [m].
+    """
+    centre = detector.centers[object_index]
+    points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    seen = np.zeros(points.shape[0], dtype=bool)
+    for k, (x, y) in enumerate(points):  # one batched ray query per pose
+        yaw = float(np.arctan2(centre[1] - y, centre[0] - x))
+        pitch = look_at_pitch(points[k], camera_height_m, centre)
+        T = camera_pose(float(x), float(y), yaw, camera_height_m, pitch)
+        seen[k] = bool(detector.detectable(T)[object_index])
+    return seen
 
 
 @dataclass(frozen=True)
-class PlacementSanity:
-    """Sanity of one target placement.
+class _Candidates:
+    """Free cells within range of a target, reachable ones sorted by path length."""
+
+    n_in_range: int
+    xy: NDArray[np.float64]  # (k, 2) reachable, nearest (by path) first [m]
+    path_m: NDArray[np.float64]  # (k,) [m]
+
+
+def _candidates(
+    detector: Detector, object_index: int, grid: NavigationGrid, field: DistanceField
+) -> _Candidates:
+    xy = grid.cell_center(np.argwhere(grid.free))
+    centre = detector.centers[object_index]
+    near = np.linalg.norm(xy - centre[:2], axis=1) <= float(detector.max_range_m[object_index])
+    xy = xy[near]
+    if xy.shape[0] == 0:
+        return _Candidates(0, np.zeros((0, 2)), np.zeros(0))
+    dist = field.at(xy)
+    order = np.argsort(dist, kind="stable")
+    order = order[np.isfinite(dist[order])]
+    return _Candidates(int(xy.shape[0]), xy[order], dist[order])
+
+
+def nearest_detecting_path_m(
+    detector: Detector,
+    object_id: str,
+    grid: NavigationGrid,
+    field: DistanceField,
+    *,
+    camera_height_m: float | None = None,
+    max_poses: int = MAX_DETECTION_POSES,
+) -> float:
+    """Shortest path [m] from the start to a pose that detects ``object_id``; ``inf`` if none.
+
+    Parameters
+    ----------
+    detector : the trial's detector (the object at the placement under test).
+    object_id : the object (a target) to detect.
+    grid : the navigation grid (free cells are the candidate positions).
+    field : distances from the start (``grid.distances_from(start_xy)``).
+    camera_height_m : optical-centre height [m] (default: the detector's sensor).
+    max_poses : try at most this many poses, the nearest by path first.
+    """
+    index = detector.object_ids.index(object_id)
+    height = float(detector.sensor.camera_height_m if camera_height_m is None else camera_height_m)
+    found = _first_detecting(detector, index, _candidates(detector, index, grid, field), height, max_poses)
+    return float("inf") if found is None else found
+
+
+def _first_detecting(
+    detector: Detector, index: int, cands: _Candidates, height: float, max_poses: int
+) -> float | None:
+    """Path length [m] of the first candidate (by path) that detects object ``index``."""
+    step = 64
+    for lo in range(0, min(cands.xy.shape[0], max_poses), step):  # chunks, nearest first
+        hi = min(lo + step, cands.xy.shape[0], max_poses)
+        seen = np.flatnonzero(detects_from(detector, index, cands.xy[lo:hi], height))
+        if seen.size:
+            return float(cands.path_m[lo + seen[0]])
+    return None
+
+
+@dataclass(frozen=True)
+class PlacementDetectability:
+    """Whether one target placement can be detected from a reachable pose.
 
     Attributes
     ----------
     target_id, class_name : the target.
     placement_index : which placement.
-    n_candidates : ring poses tried.
-    n_reachable : of those, free and reachable from the start.
-    n_seeing : of those, poses from which the target is detectable.
-    best_path_m : shortest path length from the start to a seeing pose [m] (inf if none).
+    center : (3,) the target's box centre there [m].
+    support : the placement's support id, or None.
+    n_candidates : free navigation cells within the class's effective range.
+    n_reachable : of those, reachable from the start.
+    best_path_m : shortest path from the start to a pose that detects it [m] (inf if none).
+    reason : why none does (empty when detectable): ``"inside X"``, ``"under X"``, ``"no free
+        pose reachable from the start within R m"`` or ``"occluded from every reachable pose"``.
     """
 
     target_id: str
     class_name: str
     placement_index: int
+    center: NDArray[np.float64]
+    support: str | None
     n_candidates: int
     n_reachable: int
-    n_seeing: int
     best_path_m: float
+    reason: str = ""
 
     @property
     def ok(self) -> bool:
-        return self.n_seeing > 0
+        """True if some reachable pose detects the target here."""
+        return bool(np.isfinite(self.best_path_m))
+
+    def describe(self) -> str:
+        """``placement K of T (on S at x,y,z): no reachable pose can detect it (reason)``."""
+        where = f"on {self.support} at " if self.support else "at "
+        xyz = ",".join(f"{v:.2f}" for v in self.center)
+        text = f"placement {self.placement_index} of {self.target_id} ({where}{xyz})"
+        return text if self.ok else f"{text}: no reachable pose can detect it ({self.reason})"
+
+
+def _blocked_reason(scene: Scene, target_id: str, box: Box) -> str:
+    """A static box the target is inside of, or under; else ``"occluded ..."``."""
+    centre = box.center[None, :]
+    covering: list[tuple[float, str]] = []
+    for other, oid in zip(scene.static_boxes(), scene.static_box_ids(), strict=True):
+        if oid == target_id:
+            continue
+        if other.contains(centre)[0]:
+            return f"inside {oid}"
+        over = other.contains(np.array([[box.center[0], box.center[1], other.center[2]]]))[0]
+        gap = other.z_min - box.z_max
+        if over and -0.02 <= gap <= COVER_GAP_M:
+            covering.append((gap, oid))
+    if covering:
+        return f"under {min(covering)[1]}"
+    return "occluded from every reachable pose"
+
+
+def placement_detectability(
+    scene: Scene,
+    geometry: WorldGeometry | None = None,
+    grid: NavigationGrid | None = None,
+    *,
+    target_ids: Sequence[str] | None = None,
+    max_poses: int = MAX_DETECTION_POSES,
+) -> tuple[PlacementDetectability, ...]:
+    """Detectability of every placement of every target of ``scene`` (see the module doc).
+
+    Parameters
+    ----------
+    scene : the scene.
+    geometry, grid : prebuilt geometry / navigation grid (built from ``scene`` if None; the
+        defaults match :class:`slim_fg.search.world.SearchWorld`'s, so the verdict matches the
+        episode's oracle).
+    target_ids : only these targets (default: all).
+    max_poses : candidate poses tried per placement, the nearest by path first.
+
+    Returns
+    -------
+    One entry per (target, placement), in scene order.
+    """
+    geometry = geometry if geometry is not None else WorldGeometry.from_scene(scene)
+    grid = grid if grid is not None else NavigationGrid.from_scene(scene)
+    field = grid.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    height = float(scene.sensor.camera_height_m)
+    results = []
+    targets = [t for t in scene.targets() if target_ids is None or t.id in target_ids]
+    for target in targets:  # a handful of targets and placements
+        for k, placement in enumerate(target.placements):
+            placed = scene.with_placements({target.id: k})
+            detector = Detector(placed, geometry)
+            index = detector.object_ids.index(target.id)
+            cands = _candidates(detector, index, grid, field)
+            best = _first_detecting(detector, index, cands, height, max_poses)
+            box = placed.object(target.id).box
+            reason = ""
+            if best is None:
+                if cands.xy.shape[0] == 0:
+                    reach = float(detector.max_range_m[index])
+                    reason = f"no free pose reachable from the start within {reach:g} m"
+                else:
+                    reason = _blocked_reason(placed, target.id, box)
+            results.append(
+                PlacementDetectability(
+                    target_id=target.id,
+                    class_name=target.class_name,
+                    placement_index=k,
+                    center=np.asarray(box.center, dtype=np.float64),
+                    support=placement.support,
+                    n_candidates=cands.n_in_range,
+                    n_reachable=int(cands.xy.shape[0]),
+                    best_path_m=float("inf") if best is None else best,
+                    reason=reason,
+                )
+            )
+    return tuple(results)
+
+
+def placement_reasons(scene: Scene, target: SceneObject) -> list[str]:
+    """Why each placement of ``target`` cannot be detected in ``scene`` (``""`` where it can).
+
+    The :data:`slim_fg.scene.virtualhome.PlacementTest` the scene importer takes: ``scene`` may
+    lack ``target`` (it is added, or replaced by id); the geometry and navigation grid are built
+    from ``scene`` at the search's default resolutions.
+    """
+    others = tuple(o for o in scene.objects if o.id != target.id)
+    placed = scene.with_objects((*others, target))
+    report = placement_detectability(placed, target_ids=(target.id,))
+    return [p.reason for p in report]
 
 
 @dataclass(frozen=True)
@@ -66,7 +293,7 @@ class WorldSanityReport:
     start_free: bool
     start_clearance_m: float
     free_area_m2: float
-    placements: tuple[PlacementSanity, ...]
+    placements: tuple[PlacementDetectability, ...]
 
     @property
     def ok(self) -> bool:
@@ -79,31 +306,19 @@ class WorldSanityReport:
             lines.append(
                 f"{self.scene_name}: start pose not free (clearance {self.start_clearance_m:.3f} m)"
             )
-        for p in self.placements:
-            if not p.ok:
-                lines.append(
-                    f"{self.scene_name}: target {p.target_id!r} placement {p.placement_index} "
-                    f"is seen from no reachable free pose ({p.n_reachable} reachable of "
-                    f"{p.n_candidates} tried)"
-                )
+        lines += [f"{self.scene_name}: {p.describe()}" for p in self.placements if not p.ok]
         return lines
 
 
 def world_sanity(
-    scene: Scene,
-    geometry: WorldGeometry | None = None,
-    grid: NavigationGrid | None = None,
-    *,
-    n_radii: int = 6,
-    n_bearings: int = 24,
+    scene: Scene, geometry: WorldGeometry | None = None, grid: NavigationGrid | None = None
 ) -> WorldSanityReport:
-    """Check that the start is free and that every target placement can be seen (see module doc).
+    """Check that the start is free and that every target placement is detectable.
 
     Parameters
     ----------
     scene : the scene.
     geometry, grid : prebuilt geometry / navigation grid (built from ``scene`` if None).
-    n_radii, n_bearings : ring sampling of the candidate view poses.
 
     Returns
     -------
@@ -115,38 +330,6 @@ def world_sanity(
     start_free = bool(grid.is_free(start)[0])
     clearance = float(grid.clearance_m(start)[0])
     field = grid.distances_from(start)
-    reachable_cells = np.isfinite(field.cell_distance_m)
-    area = float(np.count_nonzero(reachable_cells)) * grid.resolution_m**2
-    sensor = scene.sensor
-    results = []
-    for target in scene.targets():  # loop over targets and their placements (a handful)
-        for k in range(len(target.placements)):
-            placed = scene.with_placements({target.id: k})
-            detector = Detector(placed, geometry)
-            index = detector.object_ids.index(target.id)
-            center = placed.object(target.id).box.center
-            max_range = float(detector.max_range_m[index])
-            radii = np.linspace(sensor.min_range_m + 0.2, 0.95 * max_range, n_radii)
-            bearings = np.linspace(-np.pi, np.pi, n_bearings, endpoint=False)
-            rr, bb = np.meshgrid(radii, bearings, indexing="ij")
-            xy = center[:2] + np.stack([rr * np.cos(bb), rr * np.sin(bb)], axis=-1).reshape(-1, 2)
-            yaw = np.arctan2(center[1] - xy[:, 1], center[0] - xy[:, 0])
-            path = field.at(xy)
-            ok = np.flatnonzero(np.isfinite(path))
-            poses = camera_poses(np.column_stack([xy, yaw])[ok], sensor.camera_height_m)
-            seeing = np.array(
-                [bool(detector.detectable(T)[index]) for T in poses], dtype=bool
-            )  # loop over candidate poses, each one batched ray query
-            best = float(path[ok][seeing].min()) if seeing.any() else float("inf")
-            results.append(
-                PlacementSanity(
-                    target.id,
-                    target.class_name,
-                    k,
-                    int(xy.shape[0]),
-                    int(ok.size),
-                    int(np.count_nonzero(seeing)),
-                    best,
-                )
-            )
-    return WorldSanityReport(scene.name, start_free, clearance, area, tuple(results))
+    area = float(np.count_nonzero(np.isfinite(field.cell_distance_m))) * grid.resolution_m**2
+    placements = placement_detectability(scene, geometry, grid)
+    return WorldSanityReport(scene.name, start_free, clearance, area, placements)
