@@ -59,7 +59,8 @@ def test_default_kb_is_complete_and_inverse() -> None:
     np.testing.assert_array_equal(dist.transpose(1, 0, 2), invert_distribution(dist))
     np.testing.assert_array_equal(kb.distribution("Couch", "TV"), invert_distribution(kb.distribution("tv", "sofa")))
     assert kb.vocabulary.canonical("coffee maker") == "coffee machine"
-    assert len(kb.provenance["corpora"]) == 4
+    # 3 caption files, ConceptNet and the two ProcTHOR files (issue 11: all bundled sources)
+    assert len(kb.provenance["corpora"]) == 6
     with pytest.raises(KnowledgeBaseError, match="same class"):
         kb.distribution("mug", "cup")
 
@@ -102,7 +103,9 @@ def test_cli_show_pair_json(capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     record = json.loads(out)
     assert out.count("\n") == 1
-    assert list(record) == ["subject", "object", "frequencies", "counts", "support"]
+    # "sources": each source's own counts and share (issue 11), after the merged numbers
+    assert list(record) == ["subject", "object", "frequencies", "counts", "support", "sources"]
+    assert set(record["sources"]) == {"captions", "conceptnet", "procthor"}
     assert record["subject"] == "cup" and record["object"] == "table"
     assert list(record["frequencies"]) == list(RELATIONS)
     kb = load_knowledge_base()
@@ -195,3 +198,13 @@ def test_subset_vocabulary_and_bad_settings(tmp_path: Path) -> None:
         build_knowledge_base([DATA / "sentences.txt"], jobs=0)
     with pytest.raises(KnowledgeBaseError, match="mention_rate"):
         KnowledgeConfig(mention_rate=0.0)
+
+
+def test_caption_only_kb_reproducible(tmp_path: Path) -> None:
+    """knowledge/kb/captions.json is `kb build --sources captions` (the KB before ProcTHOR, minus ConceptNet)."""
+    out = tmp_path / "captions.json"
+    assert main(["kb", "build", "--sources", "captions", "--out", str(out)]) == 0
+    assert out.read_bytes() == (default_kb_path().parent / "captions.json").read_bytes(), (
+        "knowledge/kb/captions.json is stale: rebuild it with "
+        "`slim-fg kb build --sources captions --out knowledge/kb/captions.json`"
+    )

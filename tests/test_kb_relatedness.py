@@ -15,6 +15,7 @@ from slim_fg.knowledge_base.relation_counts import (
     mine_captions,
     score_relations,
 )
+from slim_fg.paths import knowledge_dir
 from slim_fg.relation_graph.build import Entity
 from slim_fg.relation_graph.loopy_bp import BPConfig
 from slim_fg.relation_graph.marginals import RelationMarginals, infer_relation_marginals
@@ -131,7 +132,9 @@ SCHEDULES = {"parallel": BPConfig(), "sequential": BPConfig(schedule="sequential
 
 @pytest.fixture(scope="module")
 def kb():
-    return load_knowledge_base()
+    """The caption-only KB (knowledge/kb/captions.json): these checks calibrated the caption
+    relatedness constants; the default KB mixes in ProcTHOR (tests/test_kb_eval.py scores it)."""
+    return load_knowledge_base(knowledge_dir() / "kb" / "captions.json")
 
 
 def _related(m: RelationMarginals, a: str, b: str) -> float:

@@ -94,6 +94,21 @@ def register(subparsers: Any) -> None:
     show.add_argument("--json", action="store_true", help="print JSON instead of a table")
     show.set_defaults(func=_show)
 
+    evaluate = kb_sub.add_parser(
+        "eval",
+        help="score a knowledge base against scene files (true supports and rooms)",
+        description=(
+            "For every placement of every target (and every small object standing on a "
+            "landmark) of the scenes: rank of the true support class by B(On)+B(In) among the "
+            "scene's landmark classes and of the true room class by B(In) among its rooms, under "
+            "the search's class-level relation marginals (BP)."
+        ),
+    )
+    evaluate.add_argument("--scene", nargs="+", required=True, metavar="S", help="scene files")
+    evaluate.add_argument("--kb", default=None, metavar="KB.json", help="KB file (default: bundled)")
+    evaluate.add_argument("--json", default=None, metavar="OUT", help="also write the scores as JSON")
+    evaluate.set_defaults(func=_eval)
+
     _m: Any
     try:
         from slim_fg.cli import marginals as _m
@@ -228,4 +243,34 @@ def _show(args: argparse.Namespace) -> int:
                 f"  {source:<12} weight {part['weight']:g}, share {part['share']:.2f}: "
                 + ", ".join(f"{lab} {part['counts'][lab]:g}" for lab in RELATIONS[:5])
             )
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from slim_fg.benchmark.kb_eval import evaluate_kb
+    from slim_fg.errors import SceneError
+    from slim_fg.io_utils import atomic_write
+    from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.scene.scene_file import load_scene
+
+    kb_path = Path(args.kb) if args.kb is not None else None
+    load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
+    scenes = [load_scene(p) for p in args.scene]
+    try:
+        result = evaluate_kb(scenes, kb_path)
+    except ValueError as exc:
+        raise SceneError(str(exc)) from exc
+    header = ["scene", "n", "support top-1", "support top-3", "room top-1", "MRR", "mean log p"]
+    lines = [[name, str(s.n), f"{s.support_top1:.2f}", f"{s.support_top3:.2f}", f"{s.room_top1:.2f}",
+              f"{s.mrr:.2f}", f"{s.mean_log_p:.2f}"]
+             for name, s in [*result.scenes.items(), ("overall", result.overall)]]
+    widths = [max(len(h), *(len(row[c]) for row in lines)) for c, h in enumerate(header)]
+    print("  ".join(h.ljust(w) if c == 0 else h.rjust(w) for c, (h, w) in enumerate(zip(header, widths))))
+    for row in lines:
+        print("  ".join(x.ljust(w) if c == 0 else x.rjust(w) for c, (x, w) in enumerate(zip(row, widths))))
+    if args.json:
+        with atomic_write(Path(args.json), "w") as handle:
+            handle.write(json.dumps(result.to_json(), indent=1) + "\n")
     return 0

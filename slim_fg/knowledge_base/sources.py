@@ -100,7 +100,7 @@ def parse_sources(text: str) -> tuple[str, ...]:
 
 
 #: The weights of the bundled default KB (chosen on the apartment only; docs/knowledge_base.md).
-DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 1.0, "procthor": 1.0})
+DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.5, "procthor": 0.25})
 
 __all__ = [
     "DEFAULT_WEIGHTS",

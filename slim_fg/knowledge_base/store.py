@@ -441,8 +441,8 @@ def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
     _require(isinstance(provenance, dict), f"{source}: provenance", "expected an object")
     source_counts = _source_counts(data.get("source_counts", []), index, k, source)
     if isinstance(data.get("provenance"), dict) and isinstance(data["provenance"].get("sources"), dict):
-        for name in data["provenance"]["sources"]:
-            source_counts.setdefault(name, np.zeros((k, k, N_RELATIONS)))
+        for source_name in data["provenance"]["sources"]:
+            source_counts.setdefault(source_name, np.zeros((k, k, N_RELATIONS)))
         source_counts = dict(sorted(source_counts.items()))
     vocab_info = data.get("vocabulary", {})
     sha = vocab_info.get("sha256", "") if isinstance(vocab_info, dict) else ""
