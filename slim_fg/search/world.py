@@ -11,17 +11,20 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.location_belief import BeliefEnvironment, RoomRegion
+from slim_fg.location_belief.particles import _as_points  # (n, 3) finite check
 from slim_fg.observation import Detection, Observation
 from slim_fg.scene.model import Room, Scene, SceneObject
 from slim_fg.scene.navigation import NavigationGrid
 from slim_fg.scene.voxel_map import WorldGeometry
-from slim_fg.sim.detector import EffectiveRegion
+from slim_fg.sim.detector import EffectiveRegion, camera_poses
+from slim_fg.view_planning.geometry import MAX_PITCH_RAD, look_at_pitch
 
 #: Spacing of the free-space lattice used for uniform initialisation [m].
 FREE_SPACE_STEP_M = 0.2
@@ -34,6 +37,19 @@ TOP_SHARE = 0.5
 #: enter the belief as prisms up to this height, not up to the ceiling, so that no belief mass
 #: drifts into the band under the ceiling that no view ever clears.
 OBJECT_MAX_HEIGHT_M = 1.8
+#: xy spacing of the reachable robot positions from which observability is judged [m].
+OBSERVER_STEP_M = 0.25
+#: :meth:`SearchWorld.unobservable_mass`: a particle stands for its nearest resting point when
+#: that point is at most this far [m] (the lattice step is 0.2 m, so a particle on a resting
+#: surface is always that close; farther particles float in the air and count as unobservable).
+PARTICLE_TO_LATTICE_M = 0.3
+#: Nearest observer positions tried per resting point in the first rounds of
+#: :meth:`SearchWorld.observable_mask`; the last round tries every position for the rest.
+_OBSERVER_ROUNDS = (16, 128)
+#: Pairs (resting point x observer position) per chunk of the last round (bounds memory).
+_OBSERVER_CHUNK_PAIRS = 2**18
+#: Relative slack of the cheap range / tilt prefilter; the exact test is EffectiveRegion's.
+_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -68,7 +84,8 @@ class SearchWorld:
     region : the effective region E (``region.contains(T, points, class_name)``).
     rooms : rooms as fixed regions for the belief (prisms up to :data:`OBJECT_MAX_HEIGHT_M`).
     free_points : (F, 3) resting points (floor and furniture tops), for uniform initialisation
-        and the uniform share of reinvigoration [m].
+        and the uniform share of reinvigoration [m]: ``floor_points`` then ``top_points``.
+    observer_positions : (N, 2) robot positions judging observability [m] (computed on first use).
     """
 
     def __init__(self, scene: Scene, config: WorldConfig | None = None) -> None:
@@ -79,11 +96,16 @@ class SearchWorld:
         self.navigation = NavigationGrid.from_scene(scene, resolution_m=cfg.navigation_resolution_m)
         self.region = EffectiveRegion(self.geometry, scene.sensor)
         self.rooms: tuple[RoomRegion, ...] = tuple(
-            RoomRegion(r.id, r.class_name, r.polygon, r.z_min, min(r.z_max, r.z_min + OBJECT_MAX_HEIGHT_M))
+            RoomRegion(
+                r.id, r.class_name, r.polygon, r.z_min, min(r.z_max, r.z_min + OBJECT_MAX_HEIGHT_M)
+            )
             for r in scene.rooms
         )
         self.floor_points, self.top_points = self._resting_points(cfg.free_space_step_m)
         self.free_points = np.vstack([self.floor_points, self.top_points])
+        # Observability caches, keyed by (canonical class or None, size class).
+        self._observable: dict[tuple[str | None, str], NDArray[np.bool_]] = {}
+        self._observable_trees: dict[tuple[str | None, str], Any] = {}
 
     def _resting_points(self, step: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Where an object may rest: the floor and the tops of furniture, on an even lattice.
@@ -118,11 +140,15 @@ class SearchWorld:
             v = np.arange(-half[1] + step / 2, half[1], step) if half[1] * 2 > step else np.zeros(1)
             local = np.stack(np.meshgrid(u, v, indexing="ij"), axis=-1).reshape(-1, 2)
             world_xy = local @ box.rotation[:2, :2].T + box.center[:2]
-            parts.append(np.column_stack([world_xy, np.full(world_xy.shape[0], top + RESTING_HEIGHT_M)]))
+            parts.append(
+                np.column_stack([world_xy, np.full(world_xy.shape[0], top + RESTING_HEIGHT_M)])
+            )
         floor_points = parts[0]
         top_points = np.vstack(parts[1:]) if len(parts) > 1 else np.zeros((0, 3))
         floor_points = floor_points[self.scene.in_bounds(floor_points)]
-        top_points = top_points[self.scene.in_bounds(top_points)] if top_points.shape[0] else top_points
+        top_points = (
+            top_points[self.scene.in_bounds(top_points)] if top_points.shape[0] else top_points
+        )
         return floor_points, top_points
 
     def sample_free(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
@@ -135,6 +161,255 @@ class SearchWorld:
         k = int(on_top.sum())
         out[on_top] = self.top_points[rng.integers(0, self.top_points.shape[0], size=k)]
         return out
+
+    # --- observable resting points ------------------------------------------------------------
+    @cached_property
+    def observer_positions(self) -> NDArray[np.float64]:
+        """(N, 2) robot positions [m] that judge observability: a lattice of
+        :data:`OBSERVER_STEP_M` over the scene bounds, kept where the robot fits (clearance > 0)
+        and the start pose reaches it (finite path length)."""
+        lo, hi = self.scene.bounds_min, self.scene.bounds_max
+        step = OBSERVER_STEP_M
+        xs = np.arange(lo[0] + step / 2, hi[0], step)
+        ys = np.arange(lo[1] + step / 2, hi[1], step)
+        xy = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+        field = self.navigation.distances_from(np.asarray(self.scene.start_pose[:2], dtype=float))
+        keep = (self.navigation.clearance_m(xy) > 0.0) & np.isfinite(field.at(xy))
+        return np.asarray(xy[keep], dtype=np.float64)
+
+    @cached_property
+    def _observer_tree(self) -> Any:
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.observer_positions)
+
+    @cached_property
+    def _resting_tree(self) -> Any:
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.free_points)
+
+    def observer_poses(
+        self, observer_xy: NDArray[np.float64], points: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """The camera poses that judge observability, pair by pair.
+
+        Parameters
+        ----------
+        observer_xy : (n, 2) robot positions [m].
+        points : (n, 3) points [m], one per position.
+
+        Returns
+        -------
+        (n, 4, 4) ``T_world_camera``: camera at the sensor height over each position, facing
+        its point (yaw = bearing) with the head tilted toward it (:func:`look_at_pitch`, clipped
+        to +-:data:`MAX_PITCH_RAD`).
+        """
+        xy = np.asarray(observer_xy, dtype=np.float64).reshape(-1, 2)
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        height = self.scene.sensor.camera_height_m
+        yaw = np.arctan2(pts[:, 1] - xy[:, 1], pts[:, 0] - xy[:, 0])
+        pitch = look_at_pitch(xy, height, pts)
+        return camera_poses(np.column_stack([xy, yaw]), height, pitch)
+
+    def observable_mask(self, class_name: str) -> NDArray[np.bool_]:
+        """Which resting points some reachable view can see, for objects of a class.
+
+        Point i of :attr:`free_points` is observable when, for at least one position x of
+        :attr:`observer_positions`, it lies in E (:meth:`EffectiveRegion.contains`, class
+        ``class_name``) of the pose :meth:`observer_poses` builds (camera over x facing the
+        point, head tilted toward it): in range ``[min_range, range of the size class]``, inside
+        the vertical field of view after the tilt is clipped, not occluded by static boxes other
+        than the class's own.
+
+        Vectorised in rounds: every point first tries its 16 nearest positions, the points still
+        unseen their 128 nearest, the rest every position; each round prefilters range and tilt
+        in numpy and sends all surviving pairs to :meth:`EffectiveRegion.contains_pairs` (one
+        ray cast per chunk of 2^18 pairs). Rounds only save casts: the answer is the "any" over
+        all positions. Cached per (canonical class, size class).
+
+        Parameters
+        ----------
+        class_name : a vocabulary class (any phrase) or a size class (then every box occludes).
+
+        Returns
+        -------
+        (F,) bool over :attr:`free_points` (read-only).
+        """
+        key = self.region.resolve(class_name)
+        mask = self._observable.get(key)
+        if mask is None:
+            mask = self._compute_observable(class_name)
+            mask.setflags(write=False)
+            self._observable[key] = mask
+        return mask
+
+    def _compute_observable(self, class_name: str) -> NDArray[np.bool_]:
+        points, positions = self.free_points, self.observer_positions
+        n_points, n_positions = points.shape[0], positions.shape[0]
+        seen = np.zeros(n_points, dtype=bool)
+        if n_points == 0 or n_positions == 0:
+            return seen
+        reach = self.region.max_range_m(class_name) * (1.0 + _SLACK)
+        todo = np.arange(n_points)
+        done_k = 0
+        for k in (*_OBSERVER_ROUNDS, n_positions):  # three rounds, not a loop over points
+            k = min(k, n_positions)
+            if todo.size == 0 or k <= done_k:
+                continue
+            if k < n_positions:
+                _, nearest = self._observer_tree.query(
+                    points[todo, :2], k=k, distance_upper_bound=reach
+                )
+                nearest = np.asarray(nearest).reshape(todo.size, k)[:, done_k:]
+                rows = np.repeat(todo, nearest.shape[1])
+                pos = nearest.ravel()
+                valid = pos < n_positions  # cKDTree marks missing neighbours with n
+                seen[rows[valid][self._views_see(class_name, rows[valid], pos[valid])]] = True
+            else:
+                per_chunk = max(1, _OBSERVER_CHUNK_PAIRS // n_positions)
+                for c0 in range(0, todo.size, per_chunk):  # chunks of the remaining points
+                    chunk = todo[c0 : c0 + per_chunk]
+                    rows = np.repeat(chunk, n_positions)
+                    pos = np.tile(np.arange(n_positions), chunk.size)
+                    seen[rows[self._views_see(class_name, rows, pos)]] = True
+            done_k = k
+            todo = todo[~seen[todo]]
+        return seen
+
+    def _views_see(
+        self, class_name: str, point_index: NDArray[np.int64], position_index: NDArray[np.int64]
+    ) -> NDArray[np.bool_]:
+        """(s,) whether resting point ``point_index[i]`` is in E of the observer pose at
+        ``position_index[i]``: cheap range and tilt prefilter, then contains_pairs (exact)."""
+        pts = self.free_points[point_index]
+        xy = self.observer_positions[position_index]
+        sensor = self.scene.sensor
+        horizontal = np.hypot(pts[:, 0] - xy[:, 0], pts[:, 1] - xy[:, 1])
+        drop = sensor.camera_height_m - pts[:, 2]  # [m], positive below the camera
+        squared = horizontal * horizontal + drop * drop
+        max_range = self.region.max_range_m(class_name)
+        # Angle below the horizon [rad]; after the clipped tilt it must stay within vfov / 2.
+        below = np.arctan2(drop, np.maximum(horizontal, 1e-6))
+        off_axis = np.abs(below - np.clip(below, -MAX_PITCH_RAD, MAX_PITCH_RAD))
+        keep = np.flatnonzero(
+            (squared >= sensor.min_range_m**2 * (1.0 - _SLACK))
+            & (squared <= max_range**2 * (1.0 + _SLACK))
+            & (off_axis <= 0.5 * float(sensor.vfov_rad) + _SLACK)
+        )
+        out = np.zeros(point_index.shape[0], dtype=bool)
+        if keep.size:
+            T = self.observer_poses(xy[keep], pts[keep])
+            out[keep] = self.region.contains_pairs(T, pts[keep], class_name)
+        return out
+
+    def observable_points(self, class_name: str) -> NDArray[np.float64]:
+        """(Q, 3) the resting points [m] some reachable view can see (:meth:`observable_mask`)."""
+        return self.free_points[self.observable_mask(class_name)]
+
+    def sample_observable(
+        self, class_name: str, n: int, rng: np.random.Generator
+    ) -> NDArray[np.float64]:
+        """``n`` observable resting points (n, 3) [m], drawn like :meth:`sample_free`.
+
+        :data:`TOP_SHARE` of the draws on observable furniture-top points, the rest on
+        observable floor points, uniform over each (all on one kind if the other has none);
+        :meth:`sample_free` if no resting point is observable.
+        """
+        mask = self.observable_mask(class_name)
+        n_floor = self.floor_points.shape[0]
+        floor = self.floor_points[mask[:n_floor]]
+        top = self.top_points[mask[n_floor:]]
+        if floor.shape[0] == 0 and top.shape[0] == 0:
+            return self.sample_free(n, rng)
+        if floor.shape[0] == 0 or top.shape[0] == 0:
+            both = floor if top.shape[0] == 0 else top
+            return both[rng.integers(0, both.shape[0], size=n)]
+        on_top = rng.random(n) < TOP_SHARE
+        out = floor[rng.integers(0, floor.shape[0], size=n)]
+        out[on_top] = top[rng.integers(0, top.shape[0], size=int(on_top.sum()))]
+        return out
+
+    def snap_to_observable(
+        self, class_name: str, points: NDArray[np.float64], max_distance_m: float = 0.6
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Move points to their nearest observable resting point (3-D distance).
+
+        Parameters
+        ----------
+        class_name : the class whose observability counts.
+        points : (n, 3) points [m].
+        max_distance_m : farther than this [m] from every observable point, a point stays put.
+
+        Returns
+        -------
+        ``(snapped (n, 3) [m], ok (n,) bool)``; ``ok`` is False (and the row unchanged) where
+        the nearest observable point is farther than ``max_distance_m`` or none exists.
+
+        Raises
+        ------
+        ValueError
+            If ``points`` is not (n, 3) or ``max_distance_m`` is negative or not finite.
+        """
+        pts = _as_points(points, "points")
+        if not (np.isfinite(max_distance_m) and max_distance_m >= 0.0):
+            raise ValueError(f"max_distance_m must be finite and >= 0 [m], got {max_distance_m!r}")
+        key = self.region.resolve(class_name)
+        observable = self.observable_points(class_name)
+        snapped = pts.copy()
+        if observable.shape[0] == 0 or pts.shape[0] == 0:
+            return snapped, np.zeros(pts.shape[0], dtype=bool)
+        tree = self._observable_trees.get(key)
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self._observable_trees[key] = cKDTree(observable)
+        distance, nearest = tree.query(pts, k=1)
+        ok = np.asarray(distance <= max_distance_m)
+        snapped[ok] = observable[nearest[ok]]
+        return snapped, ok
+
+    def unobservable_mass(
+        self, class_name: str, positions: NDArray[np.float64], weights: NDArray[np.float64]
+    ) -> float:
+        """Weight of the particles that no reachable view can see.
+
+        Approximation: a particle stands for its nearest resting point (any point of
+        :attr:`free_points`, observable or not); it counts as observable when that point is
+        within :data:`PARTICLE_TO_LATTICE_M` (3-D) and :meth:`observable_mask` holds there.
+        Particles farther from every resting point (in the air, inside furniture) count as
+        unobservable. No ray is cast per particle.
+
+        Parameters
+        ----------
+        class_name : the class whose observability counts.
+        positions : (M, 3) particle positions [m].
+        weights : (M,) non-negative linear weights (not logs); the result is their sum over the
+            unobservable particles, so pass normalised weights to get a share in [0, 1].
+
+        Returns
+        -------
+        The unobservable weight (0.0 for no particles).
+
+        Raises
+        ------
+        ValueError
+            On bad shapes, or weights that are negative or not finite.
+        """
+        pts = _as_points(positions, "positions")
+        w = np.asarray(weights, dtype=np.float64)
+        if w.shape != (pts.shape[0],):
+            raise ValueError(f"weights must have shape ({pts.shape[0]},), got {w.shape}")
+        if not np.all(np.isfinite(w) & (w >= 0.0)):
+            raise ValueError("weights must be finite and >= 0 (linear weights, not log-weights)")
+        if pts.shape[0] == 0:
+            return 0.0
+        mask = self.observable_mask(class_name)
+        if self.free_points.shape[0] == 0:
+            return float(w.sum())
+        distance, nearest = self._resting_tree.query(pts, k=1)
+        seen = (distance <= PARTICLE_TO_LATTICE_M) & mask[nearest]
+        return float(w[~seen].sum())
 
     def environment(self) -> BeliefEnvironment:
         """Rooms and free space as the particle filter wants them."""
