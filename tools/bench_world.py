@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python tools/bench_world.py [SCENE.yaml] [--repeats N] [--seed S]
+    .venv/bin/python tools/bench_world.py [SCENE.yaml] [--repeats N] [--seed S] [--observable A.yaml ...]
 
 On the bundled apartment (``maps/apartment.yaml``; a synthetic 10 m x 11 m four-room scene if it
 is missing) it times
@@ -12,6 +12,8 @@ is missing) it times
   against a reference that casts one ray per point in a Python loop,
 * ``EffectiveRegion.contains_many`` (100 pitched poses x 100 and x 1000 points) against the
   loop over poses calling ``contains``,
+* ``SearchWorld.observable_mask`` per size class (first call, uncached) on the scene and on
+  the ``--observable`` scenes (default: VirtualHome TestScene1),
 * one all-goals Dijkstra pass from the start pose (plus answering 10 000 goals), against one
   Dijkstra per goal for 50 goals,
 
@@ -100,6 +102,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scene", nargs="?", default=None)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--observable",
+        nargs="*",
+        default=[str(ROOT / "maps" / "virtualhome" / "TestScene1.yaml")],
+        help="more scenes for the observable_mask timing (default: VirtualHome TestScene1)",
+    )
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     scene = load(args.scene)
@@ -273,6 +281,36 @@ def main(argv: list[str] | None = None) -> int:
     rows.append(
         ("DistanceField.path_to (smoothed)", f"{t_path * 1e3:.1f} ms", f"{len(path)} waypoints")
     )
+
+    # --- observable resting points (SearchWorld.observable_mask) ------------------------------
+    from slim_fg.search.world import SearchWorld
+
+    for path in [args.scene, *args.observable]:
+        obs_scene = load(path)
+        world = SearchWorld(obs_scene)
+        t0 = time.perf_counter()
+        n_positions = world.observer_positions.shape[0]
+        t_positions = time.perf_counter() - t0
+        rows.append(
+            (
+                f"observer positions, {obs_scene.name}",
+                f"{t_positions * 1e3:.1f} ms",
+                f"{n_positions} reachable positions, {world.free_points.shape[0]} resting points",
+            )
+        )
+        n_floor = world.floor_points.shape[0]
+        for size_class in ("small", "mid", "large"):
+            t0 = time.perf_counter()
+            mask = world.observable_mask(size_class)  # first call: computed, then cached
+            t_mask = time.perf_counter() - t0
+            rows.append(
+                (
+                    f"  observable_mask({size_class!r}), {obs_scene.name}",
+                    f"{t_mask * 1e3:.0f} ms",
+                    f"{100 * mask.mean():.1f} % observable (floor {100 * mask[:n_floor].mean():.1f} %, "
+                    f"tops {100 * mask[n_floor:].mean():.1f} %)",
+                )
+            )
 
     print(f"scene: {scene.name} ({scene.source}); bounds {scene.bounds_min.tolist()} .. "
           f"{scene.bounds_max.tolist()}; {len(poses)} random free poses; seed {args.seed}")  # fmt: skip
