@@ -423,13 +423,12 @@ class EffectiveRegion:
             sub = pts[cols]
             for k0 in range(0, n, chunk_poses):  # chunks, not poses
                 o, R = origins[k0 : k0 + chunk_poses], rotations[k0 : k0 + chunk_poses]
-                d = [sub[None, :, a] - o[:, a, None] for a in range(3)]  # 3 x (k, mc) [m]
-                squared = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-                cam = [d[0] * R[:, 0, a, None] + d[1] * R[:, 1, a, None] + d[2] * R[:, 2, a, None]
-                       for a in range(3)]  # fmt: skip
-                near = (squared >= lo2) & (squared <= hi2) & (cam[0] > -tol)
-                near &= np.abs(cam[1]) <= cam[0] * tan_h + tol
-                near &= np.abs(cam[2]) <= cam[0] * tan_v + tol
+                delta = sub[None, :, :] - o[:, None, :]  # (k, mc, 3) [m]
+                cam = np.matmul(delta, R)  # camera frame, (k, mc, 3) [m]
+                squared = np.einsum("kmj,kmj->km", delta, delta)
+                near = (squared >= lo2) & (squared <= hi2)
+                near &= np.abs(cam[..., 1]) <= cam[..., 0] * tan_h + tol
+                near &= np.abs(cam[..., 2]) <= cam[..., 0] * tan_v + tol
                 flat = np.flatnonzero(near)
                 pose, col = np.divmod(flat, cols.size)
                 pose += k0
