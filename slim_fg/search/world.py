@@ -225,8 +225,8 @@ class SearchWorld:
         Vectorised in rounds: every point first tries its 16 nearest positions, the points still
         unseen their 128 nearest, the rest every position; each round prefilters range and tilt
         in numpy and sends all surviving pairs to :meth:`EffectiveRegion.contains_pairs` (one
-        ray cast per chunk of 2^18 pairs). Rounds only save casts: the answer is the "any" over
-        all positions. Cached per (canonical class, size class).
+        ray cast per chunk of its ``max_pairs_per_chunk`` pairs). Rounds only save casts: the
+        answer is the "any" over all positions. Cached per (canonical class, size class).
 
         Parameters
         ----------

@@ -353,8 +353,9 @@ class EffectiveRegion:
 
     # --- batched forms ------------------------------------------------------------------------
     #: Pose x point pairs handled per chunk by :meth:`contains_many` / :meth:`contains_pairs`
-    #: (bounds the temporaries to roughly 100 bytes per pair, about 25 MB at 2^18).
-    max_pairs_per_chunk: int = 2**18
+    #: (temporaries of roughly 100 bytes per pair, about 6 MB; larger chunks gain nothing, as
+    #: the work is elementwise numpy and 2^16 pairs stay closer to the caches).
+    max_pairs_per_chunk: int = 2**16
     #: Relative slack of the range and frustum prefilter of :meth:`contains_many` (rounding is
     #: ~1e-15 relative); the exact tests follow on the survivors.
     _SLACK = 1e-9
