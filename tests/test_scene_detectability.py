@@ -10,12 +10,7 @@ import pytest
 
 from slim_fg.scene.model import Box, SceneObject
 from slim_fg.scene.scene_file import load_scene
-from slim_fg.sim.sanity import (
-    MAX_HEAD_PITCH_RAD,
-    look_at_pitch,
-    placement_detectability,
-    placement_reasons,
-)
+from slim_fg.sim.sanity import placement_detectability, placement_reasons
 
 DATA = Path(__file__).parent / "data" / "scenes"
 
@@ -24,16 +19,6 @@ DATA = Path(__file__).parent / "data" / "scenes"
 def closet_scene():
     """small.yaml with the cup's second placement in a shut closet (walls on all four sides)."""
     return load_scene(DATA / "bad_unseeable_target.yaml", validate=False)
-
-
-def test_look_at_pitch_tilts_down_toward_a_low_object_and_is_clipped():
-    # camera 1.0 m high, 1.0 m from an object at 0 m: 45 degrees down
-    assert look_at_pitch(np.array([0.0, 0.0]), 1.0, np.array([1.0, 0.0, 0.0])) == pytest.approx(
-        np.pi / 4
-    )
-    # straight below: clipped
-    assert look_at_pitch(np.zeros(2), 1.0, np.zeros(3)) == pytest.approx(MAX_HEAD_PITCH_RAD)
-    assert look_at_pitch(np.zeros(2), 1.0, np.array([1.0, 0.0, 2.0])) == pytest.approx(-np.pi / 4)
 
 
 def test_placement_on_the_table_is_detectable_the_one_in_the_closet_is_not(closet_scene):

@@ -8,7 +8,7 @@ to a pose that detects the target there, ``inf`` if none, and why not), and a
 A placement is *detectable* when some free cell of the navigation grid, reachable from the
 scene's start pose and within the class's effective range of the target's centre, gives a camera
 pose (at the sensor's height, facing the target, head tilted toward its centre by
-:func:`look_at_pitch`, at most :data:`MAX_HEAD_PITCH_RAD`) from which the simulated detector
+:func:`slim_fg.view_planning.geometry.look_at_pitch`, at most 0.8 rad) from which the simulated detector
 detects the target (:meth:`slim_fg.sim.detector.Detector.detectable`, geometry only, before
 P_TP). The cells are tried in order of path length from the start, so the first hit is the
 oracle's shortest path (:func:`nearest_detecting_path_m`; the search's
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,35 +29,14 @@ from numpy.typing import NDArray
 from slim_fg.scene.model import Box, Scene, SceneObject
 from slim_fg.scene.navigation import DistanceField, NavigationGrid
 from slim_fg.scene.voxel_map import WorldGeometry
-from slim_fg.sim.detector import Detector, camera_pose
+from slim_fg.sim.detector import Detector, camera_poses
+from slim_fg.view_planning.geometry import look_at_pitch
 
-#: Largest head tilt [rad] (either way) the robot can look at an object with.
-MAX_HEAD_PITCH_RAD = 0.8
 #: At most this many candidate poses (the nearest by path) are tried per placement: the oracle's
 #: cap, so that "detectable" and "finite oracle" agree.
 MAX_DETECTION_POSES = 4000
 #: A box whose bottom lies at most this far above a placement's top covers it ("under") [m].
 COVER_GAP_M = 0.6
-
-
-def look_at_pitch(
-    camera_xy: NDArray[np.float64], camera_height_m: float, point: NDArray[np.float64]
-) -> float:
-    """Tilt [rad] (positive down) that points a camera at ``camera_xy`` toward a 3-D point.
-
-    Parameters
-    ----------
-    camera_xy : (2,) camera position in the floor plane [m].
-    camera_height_m : optical-centre height [m].
-    point : (3,) the point to look at [m].
-
-    Returns
-    -------
-    Pitch [rad], clipped to +-:data:`MAX_HEAD_PITCH_RAD`.
-    """
-    horizontal = float(np.linalg.norm(np.asarray(point[:2]) - np.asarray(camera_xy[:2])))
-    pitch = float(np.arctan2(camera_height_m - float(point[2]), max(horizontal, 1e-6)))
-    return float(np.clip(pitch, -MAX_HEAD_PITCH_RAD, MAX_HEAD_PITCH_RAD))
 
 
 def detects_from(
@@ -73,13 +53,11 @@ def detects_from(
     """
     centre = detector.centers[object_index]
     points = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    seen = np.zeros(points.shape[0], dtype=bool)
-    for k, (x, y) in enumerate(points):  # one batched ray query per pose
-        yaw = float(np.arctan2(centre[1] - y, centre[0] - x))
-        pitch = look_at_pitch(points[k], camera_height_m, centre)
-        T = camera_pose(float(x), float(y), yaw, camera_height_m, pitch)
-        seen[k] = bool(detector.detectable(T)[object_index])
-    return seen
+    yaw = np.arctan2(centre[1] - points[:, 1], centre[0] - points[:, 0])
+    pitch = look_at_pitch(points, camera_height_m, np.broadcast_to(centre, (points.shape[0], 3)))
+    poses = camera_poses(np.column_stack([points, yaw]), camera_height_m, pitch)
+    # one batched ray query per pose
+    return np.array([bool(detector.detectable(T)[object_index]) for T in poses], dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -128,7 +106,9 @@ def nearest_detecting_path_m(
     """
     index = detector.object_ids.index(object_id)
     height = float(detector.sensor.camera_height_m if camera_height_m is None else camera_height_m)
-    found = _first_detecting(detector, index, _candidates(detector, index, grid, field), height, max_poses)
+    found = _first_detecting(
+        detector, index, _candidates(detector, index, grid, field), height, max_poses
+    )
     return float("inf") if found is None else found
 
 
@@ -272,8 +252,16 @@ def placement_reasons(scene: Scene, target: SceneObject) -> list[str]:
     """
     others = tuple(o for o in scene.objects if o.id != target.id)
     placed = scene.with_objects((*others, target))
-    report = placement_detectability(placed, target_ids=(target.id,))
+    if not (_WORLD_CACHE and _WORLD_CACHE[0] is scene):  # the importer asks once per target class
+        _WORLD_CACHE[:] = [scene, WorldGeometry.from_scene(scene), NavigationGrid.from_scene(scene)]
+    _, geometry, grid = _WORLD_CACHE
+    report = placement_detectability(placed, geometry, grid, target_ids=(target.id,))
     return [p.reason for p in report]
+
+
+#: ``[scene, geometry, grid]`` of the last :func:`placement_reasons` call (targets are not static
+#: geometry, so a scene's geometry serves every target added to it).
+_WORLD_CACHE: list[Any] = []
 
 
 @dataclass(frozen=True)
