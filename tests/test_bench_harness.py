@@ -24,6 +24,7 @@ from slim_fg.benchmark.harness import (
     plan_episodes,
     run_benchmark,
 )
+from slim_fg.benchmark.metrics import summarize
 from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
 
 REPO = Path(__file__).resolve().parent.parent
@@ -369,3 +370,76 @@ def test_two_sweeps_cannot_share_a_folder(scene_file, tmp_path):
         report=False,
     )
     assert result.complete
+
+
+# --- unsearchable placements -------------------------------------------------------------------
+
+
+def unsearchable_episode(scene_path, target, method, seed, placement, kb_path=None):
+    """A fake episode whose placement 1 no reachable pose can detect (oracle inf)."""
+    return {
+        "success": False,
+        "views": 4,
+        "search_time_s": 300.0,
+        "path_length_m": 12.0,
+        "termination": "timeout",
+        "oracle_path_length_m": float("inf") if placement == 1 else 2.0,
+    }
+
+
+def test_an_unsearchable_episode_is_recorded_not_lost(scene_file, tmp_path):
+    config = small_config(scene_file, targets=("cup",), methods=("uds",), trials=2)
+    result = run_benchmark(
+        config, tmp_path / "out", episode_fn=unsearchable_episode, n_placements=two_placements
+    )
+    assert result.failed == {} and result.complete
+    normal, hidden = result.records
+    assert normal["termination"] == "timeout" and normal["oracle_path_length_m"] == 2.0
+    assert hidden["placement"] == 1
+    assert (hidden["success"], hidden["termination"], hidden["oracle_path_length_m"]) == (
+        False,
+        "unsearchable",
+        None,
+    )
+    assert hidden["episode_termination"] == "timeout" and hidden["episode_success"] is False
+    (line,) = [
+        r for r in (tmp_path / "out" / "table.csv").read_text().splitlines() if r.startswith("tiny")
+    ]
+    assert line.endswith(",1,")  # n_unsearchable 1, no planning times
+    # SPL over the one trial with an oracle path: a failure scores 0
+    cells = summarize(result.records)
+    assert cells[0].spl.mean == 0.0 and cells[0].spl.n == 1 and cells[0].n == 2
+
+
+def test_trials_cycle_through_the_searchable_placements(tmp_path):
+    scene_file = pytest.importorskip("slim_fg.scene.scene_file")
+    from slim_fg.benchmark.harness import scene_n_placements, scene_placements
+
+    path = tmp_path / "marked.yaml"
+    source = (REPO / "tests" / "data" / "scenes" / "small.yaml").read_text()
+    path.write_text(
+        source.replace(
+            "      - {position: [3.0, 0.5, 0.0], yaw: 1.0}",
+            "      - {position: [1.0, 2.0, 0.0], searchable: false}\n"
+            "      - {position: [3.0, 0.5, 0.0], yaw: 1.0}",
+        )
+    )
+    assert [p.searchable for p in scene_file.load_scene(path).target("cup").placements] == [
+        True,
+        False,
+        True,
+    ]
+    assert scene_placements(str(path), "cup") == (0, 2)
+    assert scene_n_placements(str(path), "cup") == 2
+    specs = plan_episodes(
+        BenchmarkConfig(scenes=(str(path),), targets=("cup",), methods="uds", trials=5)
+    )
+    assert [s.placement for s in specs] == [0, 2, 0, 2, 0]
+    none = tmp_path / "none_searchable.yaml"  # another name: scenes are cached per path
+    none.write_text(
+        source.replace("support: table}", "support: table, searchable: false}").replace(
+            "yaw: 1.0}", "yaw: 1.0, searchable: false}"
+        )
+    )
+    with pytest.raises(BenchmarkError, match="every placement of 'cup' is marked"):
+        scene_placements(str(none), "cup")

@@ -21,11 +21,6 @@ BAD_SCENES = {
     "bad_outside_bounds.yaml": (16, "objects[0] (table)", "lies outside the bounds"),
     "bad_wall_overlap.yaml": (16, "objects[0] (table)", "overlaps wall 'wall_north' by 0.10 m"),
     "bad_start_collision.yaml": (5, "start_pose", "collides with 'table'"),
-    "bad_unseeable_target.yaml": (
-        26,
-        "objects[2] (cup).placements[1]",
-        "no reachable robot position sees",
-    ),
     "bad_support.yaml": (22, "objects[2] (cup).placements[0].support", "does not rest on 'table'"),
     "bad_not_yaml.yaml": (2, "not valid YAML", "expected ',' or ']'"),
 }
@@ -212,3 +207,49 @@ def test_bundled_scenes_validate():
         scene = load_scene(path)
         summary[path.stem] = (len(scene.rooms), [len(t.placements) for t in scene.targets()])
     assert summary == {"apartment": (4, [2, 2, 3]), "kitchen_living": (2, [4])}
+
+
+#: scene whose cup placement 1 no reachable pose can detect -> the reason ``scene check`` gives
+UNDETECTABLE = {
+    "bad_unseeable_target.yaml": "(at 3.60,0.45,0.06): no reachable pose can detect it "
+    "(occluded from every reachable pose)",
+    # the old line-of-sight check let this one through: it did not count the support as occluder
+    "bad_undetectable_placement.yaml": "(on shelf_3 at 1.00,2.60,0.96): no reachable pose can "
+    "detect it (inside shelf_3)",
+}
+
+
+@pytest.mark.parametrize("name", sorted(UNDETECTABLE))
+def test_cli_check_rejects_an_undetectable_placement(name, capsys):
+    assert main(["scene", "check", str(DATA / name)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.splitlines()
+    assert lines == [
+        f"slim-fg scene: error: {DATA / name}: placement 1 of cup {UNDETECTABLE[name]}; "
+        "mark it 'searchable: false' or move it"
+    ]
+
+
+def test_marked_placement_passes_check_and_round_trips(tmp_path, capsys):
+    text = (DATA / "bad_undetectable_placement.yaml").read_text()
+    marked = tmp_path / "marked.yaml"
+    marked.write_text(text.replace("support: shelf_3}", "support: shelf_3, searchable: false}"))
+    assert main(["scene", "check", str(marked)]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "1: position (1.000, 2.600, 0.900) on shelf_3 in kitchen (not detectable: inside "
+        "shelf_3, searchable: false)" in out
+    )
+    scene = load_scene(marked)
+    assert [p.searchable for p in scene.target("cup").placements] == [True, False]
+    again = load_scene(save_scene(scene, tmp_path / "again.yaml"))
+    assert [p.searchable for p in again.target("cup").placements] == [True, False]
+    assert (
+        "searchable"
+        not in (save_scene(load_scene(DATA / "small.yaml"), tmp_path / "s.yaml")).read_text()
+    )
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("support: shelf_3}", "support: shelf_3, searchable: maybe}"))
+    with pytest.raises(SceneError, match=r"placements\[1\].searchable: expected true or false"):
+        load_scene(bad)

@@ -13,7 +13,12 @@ from slim_fg.cli.main import main
 from slim_fg.errors import SceneError
 from slim_fg.scene.scene_file import load_scene
 from slim_fg.scene.validation import check_start_pose
-from slim_fg.scene.virtualhome import map_class, scene_from_virtualhome, unity_to_world
+from slim_fg.scene.virtualhome import (
+    import_virtualhome,
+    map_class,
+    scene_from_virtualhome,
+    unity_to_world,
+)
 from slim_fg.vocabulary import load_vocabulary
 
 DATA = Path(__file__).parent / "data" / "virtualhome"
@@ -175,3 +180,56 @@ def test_room_without_door_jamb_gets_a_doorway():
 
     space = free_space(scene)
     assert space.reachable.sum() == space.free.sum()  # both rooms reachable
+
+
+TINY_SHELF = DATA / "tiny_shelf_graph.json"
+
+
+def test_cli_import_drops_what_no_reachable_pose_can_detect(tmp_path, capsys):
+    """tiny_shelf_graph.json: tiny_graph.json plus a bookshelf with a mug INSIDE it. A shelf is
+    not a closed container, so only the detector test can tell that the mug is hidden."""
+    out = tmp_path / "tiny_shelf.yaml"
+    argv = ["scene", "import", str(TINY_SHELF), "--out", str(out), "--seed", "3"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert err == [
+        "dropped placement 1 of cup (node mug_14, on fridge_13 at -0.90,-0.80,0.98): no "
+        "reachable pose can detect it (inside closed fridge_13)",
+        "dropped placement 2 of cup (node mug_31, on shelf_30 at 3.30,0.90,0.98): no reachable "
+        "pose can detect it (inside shelf_30)",
+        "dropped target class 'laptop': the graph has no instance and no typical support of it",
+    ]
+    scene = load_scene(out)
+    cup = scene.target("cup")
+    assert [p.support for p in cup.placements] == ["counter_10"]
+    assert main(["scene", "check", str(out)]) == 0
+
+
+def test_cli_import_keep_undetectable_marks_them(tmp_path, capsys):
+    from slim_fg.benchmark.harness import scene_placements
+
+    out = tmp_path / "tiny_shelf.yaml"
+    argv = ["scene", "import", str(TINY_SHELF), "--out", str(out), "--seed", "3"]
+    assert main([*argv, "--keep-undetectable"]) == 0
+    err = capsys.readouterr().err
+    assert "kept unsearchable placement 2 of cup (node mug_31, on shelf_30" in err
+    text = out.read_text()
+    assert text.startswith(
+        f"# Imported by `slim-fg scene import {TINY_SHELF} --format virtualhome --seed 3 "
+        "--keep-undetectable`."
+    )
+    cup = load_scene(out).target("cup")
+    assert [(p.support, p.searchable) for p in cup.placements] == [
+        ("counter_10", True),
+        ("fridge_13", False),
+        ("shelf_30", False),
+    ]
+    assert main(["scene", "check", str(out)]) == 0  # marked placements are not errors
+    assert scene_placements(str(out), "cup") == (0,)  # the benchmark skips the marked ones
+
+
+def test_import_without_a_placement_test_keeps_the_shelf_mug():
+    """The scene layer cannot ray-cast: without a placement test only closed containers drop."""
+    result = import_virtualhome(TINY_SHELF, seed=3)
+    assert [p.support for p in result.scene.target("cup").placements] == ["counter_10", "shelf_30"]
+    assert [(d.node, d.reason) for d in result.dropped] == [("mug_14", "inside closed fridge_13")]

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from slim_fg import __version__
+from slim_fg.benchmark.metrics import UNSEARCHABLE
 from slim_fg.errors import SlimError
 from slim_fg.io_utils import atomic_write
 from slim_fg.search.methods import METHOD_NAMES as SEARCH_METHOD_NAMES
@@ -67,8 +68,9 @@ EXECUTORS: tuple[str, ...] = ("process", "dask")
 
 #: ``run_episode(scene_path, target, method, seed, placement, kb_path) -> dict``.
 EpisodeFn = Callable[[str, str, str, int, int, "str | None"], Mapping[str, Any]]
-#: ``n_placements(scene_path, target) -> int``.
-PlacementsFn = Callable[[str, str], int]
+#: ``placements(scene_path, target)``: the placement indices trials cycle through, or their
+#: number ``n`` (meaning ``0 .. n-1``).
+PlacementsFn = Callable[[str, str], "int | Sequence[int]"]
 
 
 class BenchmarkError(SlimError, ValueError):
@@ -182,7 +184,8 @@ class EpisodeSpec:
     method : one of :data:`METHODS`.
     trial : trial index, 0-based.
     seed : episode seed (:func:`episode_seed`; method-independent).
-    placement : target placement index, ``trial mod n_placements``.
+    placement : target placement index: the ``trial mod n``-th of the target's ``n``
+        searchable placements (``trial mod n_placements`` in a scene without marks).
     kb_path : knowledge base passed to the episode (None: the episode's default).
     """
 
@@ -282,35 +285,67 @@ def load_scene_cached(scene_path: str) -> Any:
     return load_scene(scene_path)
 
 
-def scene_n_placements(scene_path: str, target: str) -> int:
-    """Number of placements of ``target`` in the scene file (1 if the scene loader is missing).
+def scene_placements(scene_path: str, target: str) -> tuple[int, ...]:
+    """Indices of the searchable placements of ``target`` in the scene file, in file order.
+
+    Placements marked ``searchable: false`` (no reachable pose can detect them; see
+    ``slim-fg scene import --keep-undetectable``) are left out, so trial ``k`` uses the
+    ``k mod n``-th searchable one; without marks this is ``0 .. n_placements - 1``. ``(0,)`` if
+    the scene loader is missing.
 
     Raises :class:`slim_fg.errors.SceneError` (from the loader) for a bad file and
-    :class:`BenchmarkError` if the scene has no target of that class.
+    :class:`BenchmarkError` if the scene has no target of that class or none of its placements
+    is searchable.
     """
     try:
         scene = load_scene_cached(scene_path)
     except ImportError:
         logger.warning("slim_fg.scene.scene_file is not available; assuming 1 placement")
-        return 1
+        return (0,)
     try:
-        return max(1, len(scene.target(target).placements))
+        placements = scene.target(target).placements
     except KeyError:
         targets = sorted({o.class_name for o in scene.targets()})
         raise BenchmarkError(
             f"{scene_path}: no target of class {target!r}; its targets are {targets}"
         ) from None
+    searchable = tuple(k for k, p in enumerate(placements) if p.searchable)
+    if not searchable:
+        raise BenchmarkError(
+            f"{scene_path}: every placement of {target!r} is marked 'searchable: false'; "
+            "leave the target out (--targets) or move a placement where a robot can see it"
+        )
+    return searchable
+
+
+def scene_n_placements(scene_path: str, target: str) -> int:
+    """Number of searchable placements of ``target`` (see :func:`scene_placements`)."""
+    return len(scene_placements(scene_path, target))
+
+
+def _placement_indices(value: int | Sequence[int], where: str) -> tuple[int, ...]:
+    """The placement indices a :data:`PlacementsFn` answered (a count ``n`` -> ``0 .. n-1``)."""
+    if isinstance(value, bool):
+        raise BenchmarkError(f"{where}: placements must be a count or indices, got {value!r}")
+    if isinstance(value, int | np.integer):
+        indices = tuple(range(int(value)))
+    else:
+        indices = tuple(int(k) for k in value)
+    if not indices or min(indices) < 0:
+        raise BenchmarkError(f"{where} has {value!r} placements; need at least one index >= 0")
+    return indices
 
 
 def plan_episodes(
-    config: BenchmarkConfig, n_placements: PlacementsFn = scene_n_placements
+    config: BenchmarkConfig, n_placements: PlacementsFn = scene_placements
 ) -> list[EpisodeSpec]:
     """Every episode of ``config``, ordered by scene, target, trial, then method.
 
     Parameters
     ----------
     config : the sweep.
-    n_placements : ``(scene_path, target) -> int``, asked once per (scene, target).
+    n_placements : ``(scene_path, target) -> indices or count`` (:data:`PlacementsFn`), asked
+        once per (scene, target); trial ``k`` uses ``indices[k mod len(indices)]``.
 
     Returns
     -------
@@ -323,9 +358,9 @@ def plan_episodes(
             raise FileNotFoundError(f"scene file not found: {scene_path}")
         label = scene_label(scene_path)
         for target in config.targets:
-            count = int(n_placements(scene_path, target))
-            if count < 1:
-                raise BenchmarkError(f"{scene_path}: {target!r} has {count} placements")
+            indices = _placement_indices(
+                n_placements(scene_path, target), f"{scene_path}: {target!r}"
+            )
             for trial in range(int(config.trials)):
                 seed = episode_seed(int(config.seed), label, target, trial)
                 for method in config.methods:
@@ -337,7 +372,7 @@ def plan_episodes(
                             method=method,
                             trial=trial,
                             seed=seed,
-                            placement=trial % count,
+                            placement=indices[trial % len(indices)],
                             kb_path=config.kb_path,
                         )
                     )
@@ -372,7 +407,8 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
     BenchmarkError
         If a field of :data:`REQUIRED_EPISODE_FIELDS` is missing or invalid (``success`` not a
         bool, ``views`` not an int >= 0, a time or length not a finite number >= 0),
-        ``oracle_path_length_m`` is present and not a finite number >= 0, or
+        ``oracle_path_length_m`` is present and neither a finite number >= 0 nor ``inf``
+        (``inf``: an unsearchable episode, recorded as such; see :func:`_mark_unsearchable`), or
         ``planning_times_s`` (optional, seconds per planning step) is not a list of finite
         numbers >= 0.
     """
@@ -389,6 +425,9 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
     views = record["views"]
     if isinstance(views, bool) or not isinstance(views, int) or views < 0:
         raise BenchmarkError(f"episode {spec.key}: views must be an int >= 0, got {views!r}")
+    oracle = record.get("oracle_path_length_m")
+    if isinstance(oracle, float) and math.isinf(oracle) and oracle > 0:
+        _mark_unsearchable(spec, record)
     for name in ("search_time_s", "path_length_m", "oracle_path_length_m"):
         if name not in record or (name == "oracle_path_length_m" and record[name] is None):
             continue
@@ -421,6 +460,27 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
         wall_time_s=float(wall_time_s),
     )
     return record
+
+
+def _mark_unsearchable(spec: EpisodeSpec, record: dict[str, Any]) -> None:
+    """Turn the record of an episode whose oracle path is infinite into an unsearchable one.
+
+    No free pose reachable from the start detects the target at this placement, so no method
+    can find it: the record keeps the episode's views, time and path, with ``success`` False,
+    ``termination`` ``"unsearchable"`` (the episode's own in ``episode_termination``) and
+    ``oracle_path_length_m`` None (JSON has no infinity). SPL and path / oracle leave it out.
+    """
+    logger.warning(
+        "episode %s: no reachable pose can detect %s at placement %d; recorded as unsearchable "
+        "(run `slim-fg scene check %s`)",
+        spec.key,
+        spec.target,
+        spec.placement,
+        spec.scene_path,
+    )
+    record["episode_termination"] = record.get("termination")
+    record["episode_success"] = record["success"]
+    record.update(success=False, termination=UNSEARCHABLE, oracle_path_length_m=None)
 
 
 # --- episodes file -----------------------------------------------------------------------------
@@ -608,7 +668,7 @@ def run_benchmark(
     out_dir: str | os.PathLike[str],
     *,
     episode_fn: EpisodeFn | None = None,
-    n_placements: PlacementsFn = scene_n_placements,
+    n_placements: PlacementsFn = scene_placements,
     progress: bool | None = None,
     report: bool = True,
 ) -> BenchmarkResult:
@@ -620,7 +680,8 @@ def run_benchmark(
     out_dir : output folder (created).
     episode_fn : the episode function (default :func:`default_episode_fn`). With ``jobs > 1``
         or dask it must be importable by name (a module-level function), as it is pickled.
-    n_placements : ``(scene_path, target) -> int`` (default: read from the scene file).
+    n_placements : ``(scene_path, target) -> indices or count`` (default: the searchable
+        placements of the scene file, :func:`scene_placements`).
     progress : show a tqdm bar on stderr; None shows it only when stderr is a terminal.
     report : write tables and figures (:func:`slim_fg.benchmark.report.write_report`).
 

@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         parse_methods,
         parse_targets,
         run_benchmark,
-        scene_n_placements,
+        scene_placements,
     )
     from slim_fg.paths import default_scene_path
 
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         kb_path=args.kb,
     )
     episode_fn = load_callable(args.episode_fn) if args.episode_fn else None
-    placements = load_callable(args.placements_fn) if args.placements_fn else scene_n_placements
+    placements = load_callable(args.placements_fn) if args.placements_fn else scene_placements
     result = run_benchmark(config, args.out, episode_fn=episode_fn, n_placements=placements)
     print(
         f"{len(result.records)} of {result.n_planned} episodes recorded "

@@ -3,16 +3,22 @@
 Subcommands::
 
     slim-fg scene import GRAPH.json --format virtualhome --out SCENE.yaml [--targets a,b] [--seed S]
+                         [--keep-undetectable]
     slim-fg scene import MAP.yaml --format occupancy --out SCENE.yaml
     slim-fg scene render SCENE.yaml --out scene.png [--map MAP.yaml] [--placement TARGET=K ...]
     slim-fg scene check SCENE.yaml
 
-Exit status 0 on success, 2 on bad input (message on stderr, no output file written).
+Exit status 0 on success, 2 on bad input (message on stderr, no output file written). ``check``
+also exits 2, with one line per placement, when a target placement not marked
+``searchable: false`` cannot be detected from any free pose reachable from the start
+(:func:`slim_fg.sim.sanity.placement_detectability`). ``import`` prints one line on stderr per
+target placement it drops (or, with ``--keep-undetectable``, keeps marked unsearchable).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from collections import Counter
 from typing import Any
 
@@ -42,6 +48,12 @@ def register(subparsers: Any) -> None:
         "--seed", type=int, default=0, help="seed for the start pose and extra placements"
     )
     p_import.add_argument("--name", default=None, help="scene name (default: from the file name)")
+    p_import.add_argument(
+        "--keep-undetectable",
+        action="store_true",
+        help="keep target placements no reachable pose can detect, marked 'searchable: false' "
+        "(the benchmark skips them); default: drop them",
+    )
     p_import.set_defaults(func=_cmd_import)
 
     p_render = sub.add_parser("render", help="draw a top-down picture of a scene (PNG)")
@@ -70,10 +82,23 @@ def _cmd_import(args: argparse.Namespace) -> int:
     targets = None
     if args.targets:
         targets = [t.strip() for t in args.targets.split(",") if t.strip()]
+    flags = ""
     if args.format == "virtualhome":
-        from slim_fg.scene.virtualhome import scene_from_virtualhome
+        from slim_fg.scene.virtualhome import import_virtualhome
+        from slim_fg.sim.sanity import placement_reasons
 
-        scene = scene_from_virtualhome(args.source, targets=targets, seed=args.seed, name=args.name)
+        result = import_virtualhome(
+            args.source,
+            targets=targets,
+            seed=args.seed,
+            name=args.name,
+            placement_test=placement_reasons,
+            keep_undetectable=args.keep_undetectable,
+        )
+        scene = result.scene
+        for line in [d.describe() for d in result.dropped] + list(result.dropped_targets):
+            print(line, file=sys.stderr)
+        flags = " --keep-undetectable" if args.keep_undetectable else ""
     else:
         from slim_fg.scene.occupancy import scene_from_occupancy_map
 
@@ -83,7 +108,8 @@ def _cmd_import(args: argparse.Namespace) -> int:
             )
         scene = scene_from_occupancy_map(args.source, name=args.name)
     header = (
-        f"Imported by `slim-fg scene import {args.source} --format {args.format} --seed {args.seed}`.\n"
+        f"Imported by `slim-fg scene import {args.source} --format {args.format} --seed {args.seed}"
+        f"{flags}`.\n"
         "Schema: maps/README.md. Units: metres, radians; z up; position = bottom centre."
     )
     save_scene(scene, args.out, header=header)
@@ -123,8 +149,24 @@ def _summary_line(scene: Any) -> str:
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from slim_fg.scene.scene_file import load_scene
+    from slim_fg.sim.sanity import placement_detectability
 
     scene = load_scene(args.scene)
+    detectability = {(d.target_id, d.placement_index): d for d in placement_detectability(scene)}
+    bad = [
+        d
+        for t in scene.targets()
+        for k, p in enumerate(t.placements)
+        if p.searchable and not (d := detectability[(t.id, k)]).ok
+    ]
+    if bad:
+        for d in bad:
+            print(
+                f"slim-fg scene: error: {args.scene}: {d.describe()}; mark it "
+                "'searchable: false' or move it",
+                file=sys.stderr,
+            )
+        return 2
     lo, hi = scene.bounds_min, scene.bounds_max
     lines = [
         f"{args.scene}: OK  ({scene.name})",
@@ -151,9 +193,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
             room = scene.room_at(p.center[None, :])[0]
             room_id = scene.rooms[room].id if room >= 0 else "-"
             bottom = p.center[2] - target.box.size[2] / 2
+            d = detectability[(target.id, k)]
+            seen = f"path {d.best_path_m:.2f} m" if d.ok else f"not detectable: {d.reason}"
+            mark = "" if p.searchable else ", searchable: false"
             lines.append(
                 f"    {k}: position ({p.center[0]:.3f}, {p.center[1]:.3f}, {bottom:.3f}) "
-                f"on {p.support or '-'} in {room_id}"
+                f"on {p.support or '-'} in {room_id} ({seen}{mark})"
             )
     print("\n".join(lines))
     return 0

@@ -275,11 +275,15 @@ class Placement:
     center : (3,) centre of the object's box [m].
     yaw : [rad].
     support : id of the object it stands on / is inside (e.g. ``"kitchen_counter"``), or None.
+    searchable : False for a placement kept although no reachable pose can detect it (scene
+        file ``searchable: false``, ``slim-fg scene import --keep-undetectable``); the
+        benchmark skips it.
     """
 
     center: NDArray[np.float64]
     yaw: float = 0.0
     support: str | None = None
+    searchable: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector(self.center, 3, "Placement.center"))

@@ -16,6 +16,7 @@ The schema is documented in ``maps/README.md``. In short (metres, radians, z up,
       - {id: sofa, class: sofa, position: [x, y, z], size: [sx, sy, sz], yaw: 0}
       - {id: cup, class: cup, target: true,
          placements: [{position: [x, y, z], yaw: 0, support: counter}, ...]}
+        # a placement may say ``searchable: false``: kept for the record, skipped by the benchmark
 
 An object's ``position`` is the centre of its box's *bottom face* (where it stands); sizes default
 to the vocabulary's ``size_m``.
@@ -69,7 +70,7 @@ _BOX_KEYS = {"min", "max", "z", "position", "center", "size", "yaw"}
 _OBSTACLE_KEYS = _BOX_KEYS | {"id", "kind", "note"}
 _ROOM_KEYS = {"id", "class", "polygon", "min", "max", "z_min", "z_max"}
 _OBJECT_KEYS = _BOX_KEYS | {"id", "class", "target", "placements", "mesh", "support", "note"}
-_PLACEMENT_KEYS = {"position", "center", "yaw", "support", "note"}
+_PLACEMENT_KEYS = {"position", "center", "yaw", "support", "searchable", "note"}
 
 
 LineFinder = Callable[[str], "int | None"]
@@ -258,8 +259,9 @@ def scene_from_dict(
         1. a field is missing, of the wrong type or an unknown key;
         2. a class is not in the vocabulary, or of the wrong category;
         3. (``validate``) something lies outside the bounds, furniture overlaps a wall, a
-           placement does not rest on its support, the start pose collides, or a target cannot be
-           seen from any reachable pose.
+           placement does not rest on its support, or the start pose collides. Whether every
+           placement can be detected needs the ray-cast detector: ``slim-fg scene check`` runs
+           :func:`slim_fg.sim.sanity.placement_detectability`.
         The message names the file, the line where known, and the field, e.g.
         ``maps/x.yaml:41: objects[3] (sofa).class: unknown class ...``.
     """
@@ -350,11 +352,15 @@ def scene_from_dict(
             pentry = r.mapping(pitem, pfield, _PLACEMENT_KEYS)
             pbox = _parse_box(r, {**pentry, "size": size.tolist()}, pfield, None, wall_height)
             support = pentry.get("support")
+            searchable = pentry.get("searchable", True)
+            if not isinstance(searchable, bool):
+                raise r.error(f"{pfield}.searchable", f"expected true or false, got {searchable!r}")
             placements.append(
                 Placement(
                     center=pbox.center,
                     yaw=pbox.yaw,
                     support=None if support is None else r.text(support, f"{pfield}.support"),
+                    searchable=searchable,
                 )
             )
         if is_target:
@@ -538,6 +544,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
                     pentry["yaw"] = _r(p.yaw)
                 if p.support is not None:
                     pentry["support"] = p.support
+                if not p.searchable:
+                    pentry["searchable"] = False
                 entry["placements"].append(pentry)
         else:
             entry.update(_box_dict(obj.box, False))

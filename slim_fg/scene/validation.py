@@ -7,11 +7,13 @@ ones into a :class:`~slim_fg.errors.SceneError` naming the file and field. The c
 * furniture (non-target objects and target placements) not overlapping walls / door frames;
 * target placements resting on their support (top face within :data:`SUPPORT_TOLERANCE_M`);
 * the robot's start pose collision-free (base disk against every box that reaches below the
-  robot's height);
-* every target placement visible from some reachable, collision-free robot position: a cell of a
-  navigation grid connected to the start, within the class's effective range, with a clear line
-  of sight from the camera to the object's centre (field of view ignored: the camera can turn and
-  tilt).
+  robot's height).
+
+Whether each target placement can be *detected* from a reachable pose is not checked here: it
+needs the ray-cast detector, so it lives in :func:`slim_fg.sim.sanity.placement_detectability`
+(run by ``slim-fg scene check`` and the VirtualHome import). A line-of-sight test here used to
+approximate it and let through placements the detector cannot see (a cup inside a shelf, whose
+support it did not count as an occluder).
 """
 
 from __future__ import annotations
@@ -22,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from slim_fg.scene.model import Box, Scene, SceneObject
-from slim_fg.vocabulary import Vocabulary, load_vocabulary
+from slim_fg.scene.model import Box, Scene
+from slim_fg.vocabulary import Vocabulary
 
 #: Boxes may poke this far out of the bounds or into a wall before it counts [m]
 #: (imported scenes have centimetre-level slop).
@@ -313,64 +315,18 @@ def check_start_pose(scene: Scene) -> list[Problem]:
     return []
 
 
-def target_view_positions(
-    scene: Scene, obj: SceneObject, space: FreeSpace, vocabulary: Vocabulary
-) -> list[NDArray[np.float64]]:
-    """For each placement of ``obj``: (m, 2) reachable robot positions that can see it [m]."""
-    size_class = vocabulary.get(obj.class_name).size_class
-    reach = scene.sensor.range_for(size_class)
-    cam_h = scene.sensor.camera_height_m
-    cells = space.cell_centers(space.reachable)
-    ids = scene.static_box_ids()
-    result = []
-    for k, placement in enumerate(obj.placements):
-        del k
-        target = placement.center
-        d = np.hypot(cells[:, 0] - target[0], cells[:, 1] - target[1])
-        dist3 = np.hypot(d, cam_h - target[2])
-        near = cells[(dist3 <= reach) & (dist3 >= scene.sensor.min_range_m)]
-        occluders = [
-            b for b, i in zip(scene.static_boxes(), ids, strict=True) if i != placement.support
-        ]
-        starts = np.column_stack([near, np.full(len(near), cam_h)])
-        ends = np.repeat(target[None, :], len(near), axis=0)
-        blocked = segments_hit_boxes(starts, ends, occluders)
-        result.append(near[~blocked])
-    return result
-
-
-def check_targets_visible(scene: Scene, vocabulary: Vocabulary | None = None) -> list[Problem]:
-    """Every target placement is visible from some reachable robot position."""
-    vocab = vocabulary or load_vocabulary()
-    targets = [(i, o) for i, o in enumerate(scene.objects) if o.is_target]
-    if not targets:
-        return []
-    space = free_space(scene)
-    if not space.reachable.any():
-        return [("start_pose", "the start pose is not in free space; no position is reachable")]
-    problems: list[Problem] = []
-    for i, obj in targets:
-        for k, seen_from in enumerate(target_view_positions(scene, obj, space, vocab)):
-            if len(seen_from) == 0:
-                c = obj.placements[k].center
-                problems.append(
-                    (
-                        f"objects[{i}] ({obj.id}).placements[{k}]",
-                        f"no reachable robot position sees the target at ({_fmt(c)}) "
-                        f"within {scene.sensor.range_for(vocab.get(obj.class_name).size_class):g} m",
-                    )
-                )
-    return problems
-
-
 def scene_problems(scene: Scene, vocabulary: Vocabulary | None = None) -> list[Problem]:
-    """All problems found by the checks above, in order: bounds, walls, supports, start, targets."""
-    problems = check_bounds(scene) + check_wall_overlaps(scene) + check_supports(scene)
-    start = check_start_pose(scene)
-    problems += start
-    if not start:
-        problems += check_targets_visible(scene, vocabulary)
-    return problems
+    """All problems found by the checks above, in order: bounds, walls, supports, start.
+
+    ``vocabulary`` is accepted for callers that pass one; no check here needs it.
+    """
+    del vocabulary
+    return (
+        check_bounds(scene)
+        + check_wall_overlaps(scene)
+        + check_supports(scene)
+        + check_start_pose(scene)
+    )
 
 
 def _fmt(values: NDArray[np.float64]) -> str:

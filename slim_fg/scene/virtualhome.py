@@ -37,8 +37,12 @@ Targets
     the instance is ON (or INSIDE, for open containers such as a sink); an instance standing
     under a desk or table (VirtualHome's ``computer`` is a tower under the desk) is put on top of
     it. The target has the vocabulary's size, its bottom where the instance's bottom was.
-    Instances inside closed containers (fridge, cabinets, ...) or that no reachable pose can see
-    are dropped. If fewer than ``min_placements`` remain, the tops of other landmarks are added:
+    Instances inside closed containers (fridge, cabinets, ...) and, given a ``placement_test``
+    (``slim-fg scene import`` passes the ray-cast detector's,
+    :func:`slim_fg.sim.sanity.placement_reasons`), those that no free pose reachable from the start
+    can detect (inside a shelf, under a table top) are dropped and reported in
+    :attr:`VirtualHomeImport.dropped` with the reason; with ``keep_undetectable`` they are kept as
+    placements marked ``searchable: false`` (after the searchable ones), which the benchmark skips. If fewer than ``min_placements`` remain, the tops of other landmarks are added:
     first those of a class the instances stand on in a room of the same class, then the target's
     :data:`TYPICAL_SUPPORTS` in such a room, then those classes elsewhere (seeded random order
     among equals).
@@ -55,7 +59,7 @@ from __future__ import annotations
 import json
 import logging
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -187,6 +191,64 @@ FALLBACK_DOOR_M = 1.0
 FLOOR_STANDING_M = 0.1
 MIN_OBSTACLE_HEIGHT_M = 0.3
 MIN_OBSTACLE_AREA_M2 = 0.04
+
+
+#: ``test(scene, target) -> reasons``: for each placement of ``target`` (a target object that
+#: ``scene`` may lack), ``""`` if a reachable pose can detect it there, else why not. The CLI
+#: passes :func:`slim_fg.sim.sanity.placement_reasons` (the ray-cast detector); the scene layer
+#: cannot import it.
+PlacementTest = Callable[[Scene, SceneObject], Sequence[str]]
+
+
+@dataclass(frozen=True)
+class DroppedPlacement:
+    """A graph instance of a target class that no reachable pose can detect.
+
+    Attributes
+    ----------
+    target_id : the target object it would have been a placement of.
+    index : its index among the target's instances in the graph (0-based).
+    node : the VirtualHome node, ``<class_name>_<id>``.
+    center : (3,) the target's box centre there [m].
+    support : the landmark it stands on or is inside, or None.
+    reason : why it cannot be detected (``"inside cabinet_12"``, ``"inside closed fridge_5"``).
+    kept : True when kept as a placement marked ``searchable: false`` (``keep_undetectable``).
+    """
+
+    target_id: str
+    index: int
+    node: str
+    center: NDArray[np.float64]
+    support: str | None
+    reason: str
+    kept: bool = False
+
+    def describe(self) -> str:
+        """``dropped placement K of T (node N, on S at x,y,z): no reachable pose can detect it (why)``."""
+        verb = "kept unsearchable" if self.kept else "dropped"
+        where = f"on {self.support} at " if self.support else "at "
+        xyz = ",".join(f"{v:.2f}" for v in self.center)
+        return (
+            f"{verb} placement {self.index} of {self.target_id} (node {self.node}, {where}{xyz}): "
+            f"no reachable pose can detect it ({self.reason})"
+        )
+
+
+@dataclass(frozen=True)
+class VirtualHomeImport:
+    """What :func:`import_virtualhome` made.
+
+    Attributes
+    ----------
+    scene : the scene.
+    dropped : graph instances of target classes that no reachable pose can detect (dropped, or
+        kept marked unsearchable).
+    dropped_targets : one line per target class left out because no placement was left.
+    """
+
+    scene: Scene
+    dropped: tuple[DroppedPlacement, ...] = ()
+    dropped_targets: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -433,7 +495,12 @@ def _trim_against_walls(box: Box, walls: Sequence[Obstacle], tolerance: float) -
 # --- the import ------------------------------------------------------------------------------
 
 
-def scene_from_virtualhome(
+def scene_from_virtualhome(graph: Mapping[str, Any] | str | Path, **options: Any) -> Scene:
+    """The scene of :func:`import_virtualhome` (same arguments), without the drop report."""
+    return import_virtualhome(graph, **options).scene
+
+
+def import_virtualhome(
     graph: Mapping[str, Any] | str | Path,
     *,
     targets: Sequence[str] | None = None,
@@ -445,7 +512,9 @@ def scene_from_virtualhome(
     sensor: SensorConfig | None = None,
     robot: RobotConfig | None = None,
     validate: bool = True,
-) -> Scene:
+    placement_test: PlacementTest | None = None,
+    keep_undetectable: bool = False,
+) -> VirtualHomeImport:
     """Build a :class:`Scene` from a VirtualHome environment graph (rules in the module doc).
 
     Parameters
@@ -460,6 +529,15 @@ def scene_from_virtualhome(
     min_placements, max_placements : bounds on the number of placements per target.
     sensor, robot : settings.
     validate : run :func:`slim_fg.scene.scene_file.validate_scene` on the result.
+    placement_test : which placements a reachable pose can detect (see :data:`PlacementTest`);
+        None tests nothing (only instances in closed containers are dropped). ``slim-fg scene
+        import`` passes :func:`slim_fg.sim.sanity.placement_reasons`.
+    keep_undetectable : keep the graph instances that fail the test (or lie in closed
+        containers) as placements marked ``searchable: false`` instead of dropping them.
+
+    Returns
+    -------
+    VirtualHomeImport: the scene and what was dropped (or kept unsearchable), and why.
 
     Raises
     ------
@@ -470,7 +548,6 @@ def scene_from_virtualhome(
     from slim_fg.scene.validation import (
         OVERLAP_TOLERANCE_M,
         SUPPORT_TOLERANCE_M,
-        free_space,
     )
 
     vocab = vocabulary or load_vocabulary()
@@ -609,26 +686,31 @@ def scene_from_virtualhome(
     )
     scene = replace(scene, start_pose=_pick_start(scene, rng))
     scene = _open_unreachable_rooms(scene, source)
-    space = free_space(scene)
 
     # targets
     target_objects: list[SceneObject] = []
+    dropped: list[DroppedPlacement] = []
+    dropped_targets: list[str] = []
     for cls in target_classes:
         size = np.asarray(vocab.get(cls).size_m)
+        target_id = cls.replace(" ", "_")
         candidates: list[Placement] = []
+        origins: list[tuple[str, str]] = []  # (node, reason known before the test) per candidate
         support_classes: list[str] = []
         for node in instances.get(cls, []):
             rel = parent.get(node.id)
             support_id = None
+            known = ""
             if rel is not None:
                 holder = nodes[rel[1]]
                 holder_cls = map_class(holder.class_name, vocab)
                 if rel[0] == "INSIDE" and holder_cls in CLOSED_CONTAINERS:
-                    continue  # hidden in a closed container
+                    known = f"inside closed {holder.class_name}_{holder.id}"
                 if rel[1] in landmarks:
                     support_id = landmarks[rel[1]].id
-                    support_classes.append(landmarks[rel[1]].class_name)
-            if support_id is None and node.box is not None:
+                    if not known:
+                        support_classes.append(landmarks[rel[1]].class_name)
+            if support_id is None and node.box is not None and not known:
                 # standing under a desk or table (a tower PC under the desk): put it on top
                 above = _surface_above(
                     node.box, landmarks.values(), TYPICAL_SUPPORTS.get(cls, SURFACE_CLASSES)
@@ -638,6 +720,7 @@ def scene_from_virtualhome(
                     candidates.append(
                         Placement(center=np.array([*node.box.center[:2], top]), support=above.id)
                     )
+                    origins.append((f"{node.class_name}_{node.id}", ""))
                     support_classes.append(above.class_name)
                     continue
             if node.box is None:
@@ -646,27 +729,55 @@ def scene_from_virtualhome(
             base = node.box.center[2] - node.box.size[2] / 2
             center = np.array([*node.box.center[:2], base + size[2] / 2])
             candidates.append(Placement(center=center, yaw=0.0, support=support_id))
+            origins.append((f"{node.class_name}_{node.id}", known))
         # instances may rest on a support trimmed away from a wall, or float a little: snap onto it
-        candidates = [_snap_to_support(p, size, landmarks) for p in candidates]
+        candidates = [
+            _snap_to_support(p, size, landmarks) if not known else p
+            for p, (_, known) in zip(candidates, origins, strict=True)
+        ]
+        reasons = _undetectable(scene, target_id, cls, size, candidates, placement_test)
+        reasons = [known or found for (_, known), found in zip(origins, reasons, strict=True)]
+        visible = [p for p, why in zip(candidates, reasons, strict=True) if not why]
+        hidden = [
+            DroppedPlacement(
+                target_id, k, origins[k][0], p.center, p.support, why, keep_undetectable
+            )
+            for k, (p, why) in enumerate(zip(candidates, reasons, strict=True))
+            if why
+        ]
+        dropped += hidden
+        graph_placements = [
+            p for p, (_, known) in zip(candidates, origins, strict=True) if not known
+        ]
         extras = _extra_placements(
-            scene, cls, size, candidates, support_classes, max_placements, rng
+            scene, cls, size, graph_placements, support_classes, max_placements, rng
         )
-        visible = _visible(scene, cls, size, candidates, space, vocab)
-        visible_extras = _visible(scene, cls, size, extras, space, vocab)
+        extra_reasons = _undetectable(scene, target_id, cls, size, extras, placement_test)
+        visible_extras = [p for p, why in zip(extras, extra_reasons, strict=True) if not why]
         kept = tuple(
             (visible + visible_extras[: max(0, min_placements - len(visible))])[:max_placements]
         )
-        if not kept:
-            if requested is not None:
-                raise SceneError(
-                    f"{source}: target class {cls!r}: no instance or typical support of it can be "
-                    "seen from a reachable pose"
+        if keep_undetectable:
+            kept += tuple(replace(candidates[d.index], searchable=False) for d in hidden)
+        if not any(p.searchable for p in kept):
+            if candidates or extras:
+                line = (
+                    f"target class {cls!r}: no instance or typical support of it can be detected "
+                    "from a reachable pose"
                 )
-            LOGGER.warning("%s: no visible placement for %s; target skipped", source, cls)
-            continue
+            else:
+                line = (
+                    f"target class {cls!r}: the graph has no instance and no typical support of it"
+                )
+            if requested is not None and not keep_undetectable:
+                raise SceneError(f"{source}: {line}")
+            if not kept:
+                LOGGER.info("%s: %s; target dropped", source, line)
+                dropped_targets.append(f"dropped {line}")
+                continue
         target_objects.append(
             SceneObject(
-                id=cls.replace(" ", "_"),
+                id=target_id,
                 class_name=cls,
                 box=Box(kept[0].center, size),
                 is_target=True,
@@ -678,7 +789,7 @@ def scene_from_virtualhome(
         from slim_fg.scene.scene_file import validate_scene
 
         validate_scene(scene, vocab, source=source)
-    return scene
+    return VirtualHomeImport(scene, tuple(dropped), tuple(dropped_targets))
 
 
 def _surface_above(box: Box, landmarks: Any, classes: Sequence[str]) -> SceneObject | None:
@@ -692,28 +803,26 @@ def _surface_above(box: Box, landmarks: Any, classes: Sequence[str]) -> SceneObj
     return None
 
 
-def _visible(
+def _undetectable(
     scene: Scene,
+    target_id: str,
     cls: str,
     size: NDArray[np.float64],
     placements: Sequence[Placement],
-    space: Any,
-    vocab: Vocabulary,
-) -> list[Placement]:
-    """The placements that some reachable robot position can see."""
-    from slim_fg.scene.validation import target_view_positions
-
-    if not placements:
-        return []
+    test: PlacementTest | None,
+) -> list[str]:
+    """Per placement, why no reachable pose can detect it (``""`` where one can; all ``""``
+    without a test)."""
+    if not placements or test is None:
+        return [""] * len(placements)
     probe = SceneObject(
-        id="probe",
+        id=target_id,
         class_name=cls,
         box=Box(placements[0].center, size),
         is_target=True,
         placements=tuple(placements),
     )
-    seen = target_view_positions(scene, probe, space, vocab)
-    return [p for p, s in zip(placements, seen, strict=True) if len(s) > 0]
+    return list(test(scene, probe))
 
 
 def _extra_placements(
