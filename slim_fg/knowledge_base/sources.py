@@ -99,10 +99,14 @@ def parse_sources(text: str) -> tuple[str, ...]:
     return names
 
 
-#: The weights of the bundled default KB (chosen on the apartment only; docs/knowledge_base.md).
-DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.5, "procthor": 0.25})
+#: The weights of the bundled default KB, chosen on held-out ProcTHOR placements (the best mean
+#: log p of tools/choose_kb_weights.py; docs/knowledge_base.md), never on a scene file.
+DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.0, "procthor": 4.0})
+#: The weights of the first combined default KB (chosen on the apartment only), for comparisons.
+APARTMENT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.5, "procthor": 0.25})
 
 __all__ = [
+    "APARTMENT_WEIGHTS",
     "DEFAULT_WEIGHTS",
     "SOURCES",
     "SOURCE_OF_FORMAT",
