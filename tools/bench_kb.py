@@ -10,6 +10,12 @@ lines (default 1,000,000) into one plain-text file in a temporary folder; then
 to ``--jobs 1``. The in-process matcher alone (no file reading, no processes) is the reference row.
 CPU-seconds (this process plus its worker processes) are printed too: on a busy machine the wall
 time measures the other load, the CPU time does not.
+
+Two more cases, against the 10 s aims of issue 11: ``kb build`` of all bundled sources (captions,
+ConceptNet, ProcTHOR; default weights) for each ``--jobs``, and ``kb eval`` of the default KB on
+five scenes (``maps/apartment.yaml`` and ``maps/virtualhome/TestScene{1,2,3,4}.yaml``: loading the
+scenes, one class-level BP per evaluated object, scoring; the marginal cache is cleared before
+each run). ``--skip-captions`` leaves out the 1 M-caption cases.
 """
 
 from __future__ import annotations
@@ -19,17 +25,59 @@ import os
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TextIO
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from slim_fg.knowledge_base import build_knowledge_base, bundled_corpus_dir  # noqa: E402
+from slim_fg.knowledge_base import build_knowledge_base, bundled_corpora, bundled_corpus_dir  # noqa: E402
 from slim_fg.knowledge_base.corpus import open_corpus  # noqa: E402
 from slim_fg.knowledge_base.relation_counts import PhraseMatcher, mine_captions  # noqa: E402
 from slim_fg.vocabulary import load_vocabulary  # noqa: E402
 
 TARGET_CAPTIONS_PER_S = 200_000
+#: Aims of issue 11: all-sources build with --jobs 2, and kb eval on five scenes, each in seconds.
+AIM_BUILD_S = 10.0
+AIM_EVAL_S = 10.0
+EVAL_SCENES = ("apartment.yaml", *(f"virtualhome/TestScene{k}.yaml" for k in (1, 2, 3, 4)))
+
+
+def _timed(fn: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """Best wall and best CPU seconds (this process + joined workers) of ``repeats`` calls."""
+    best = best_cpu = float("inf")
+    for _ in range(repeats):
+        before = os.times()
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+        after = os.times()
+        best_cpu = min(best_cpu, sum(after[:4]) - sum(before[:4]))
+    return best, best_cpu
+
+
+def bench_sources_and_eval(jobs: list[int], repeats: int, out: TextIO) -> None:
+    """Time the all-sources build per ``jobs`` and kb eval on :data:`EVAL_SCENES` (ratios to the aims)."""
+    from slim_fg.benchmark.kb_eval import evaluate_kb
+    from slim_fg.scene.scene_file import load_scene
+    from slim_fg.search import episode
+
+    corpora = bundled_corpora()
+    for n in jobs:
+        wall, cpu = _timed(lambda n=n: build_knowledge_base(corpora, jobs=n), repeats)
+        out.write(f"{'kb build all sources --jobs ' + str(n):<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
+                  f"x{wall / AIM_BUILD_S:.2f} of the {AIM_BUILD_S:g} s aim\n")
+
+    def run_eval() -> None:
+        clear = getattr(getattr(episode, "_cached_marginals", None), "cache_clear", None)
+        if clear is not None:
+            clear()  # time BP, not the per-process cache
+        evaluate_kb([load_scene(ROOT / "maps" / name) for name in EVAL_SCENES])
+
+    wall, cpu = _timed(run_eval, repeats)
+    out.write(f"{'kb eval, 5 scenes (default KB)':<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
+              f"x{wall / AIM_EVAL_S:.2f} of the {AIM_EVAL_S:g} s aim\n")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,7 +85,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lines", type=int, default=1_000_000)
     parser.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument("--skip-captions", action="store_true", help="only the all-sources build and kb eval")
     args = parser.parse_args(argv)
+    out = sys.stdout
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    out.write(f"cores: {os.cpu_count()}, load average (1 min) before: {load:.2f}\n")
+    bench_sources_and_eval(args.jobs, args.repeats, out)
+    if not args.skip_captions:
+        bench_captions(args)
+    return 0
+
+
+def bench_captions(args: argparse.Namespace) -> None:
+    """The 1 M-caption mining cases (matcher reference, kb build per --jobs)."""
 
     captions: list[str] = []
     for path in sorted(bundled_corpus_dir().glob("*.txt.gz")):
@@ -45,8 +105,6 @@ def main(argv: list[str] | None = None) -> int:
     copies = -(-args.lines // len(captions))
     vocab = load_vocabulary()
     out = sys.stdout
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    out.write(f"cores: {os.cpu_count()}, load average (1 min) before: {load:.2f}\n")
     out.write(f"bundled captions: {len(captions)}, repeated x{copies} = {len(captions) * copies} lines\n")
 
     matcher = PhraseMatcher.build(vocab.classes)
@@ -88,7 +146,6 @@ def main(argv: list[str] | None = None) -> int:
             )
         same = len(set(digests.values())) == 1
         out.write(f"identical distributions across jobs: {same}\n")
-    return 0
 
 
 if __name__ == "__main__":
