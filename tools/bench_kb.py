@@ -26,6 +26,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import TextIO
 
@@ -65,7 +66,7 @@ def bench_sources_and_eval(jobs: list[int], repeats: int, out: TextIO) -> None:
 
     corpora = bundled_corpora()
     for n in jobs:
-        wall, cpu = _timed(lambda n=n: build_knowledge_base(corpora, jobs=n), repeats)
+        wall, cpu = _timed(partial(build_knowledge_base, corpora, jobs=n), repeats)
         out.write(f"{'kb build all sources --jobs ' + str(n):<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
                   f"x{wall / AIM_BUILD_S:.2f} of the {AIM_BUILD_S:g} s aim\n")
 
