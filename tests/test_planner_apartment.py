@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -41,6 +43,7 @@ def test_next_view_in_the_apartment_sees_the_cup(apartment) -> None:
         return detector.effective_region(T, points, class_of.get(name, name))
 
     cfg = PlannerConfig.from_sensor_config(scene.sensor, "small")
+    cfg = replace(cfg, omega="component-weight", utility=replace(cfg.utility, form="paper"))
     start = np.asarray(scene.start_pose[:2], dtype=float)
     nav = grid.distances_from(start).at
     choices = {

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -11,8 +13,23 @@ from slim_fg.view_planning import (
     PlannerConfig,
     ViewConfig,
     camera_poses,
-    select_next_view,
 )
+from slim_fg.view_planning import select_next_view as _select_next_view
+
+
+def _paper(config: PlannerConfig | None) -> PlannerConfig:
+    cfg = config or PlannerConfig()
+    return replace(cfg, omega="component-weight", utility=replace(cfg.utility, form="paper"))
+
+
+def select_next_view(*args, **kwargs):  # type: ignore[no-untyped-def]
+    """The paper's form (omega_n = component weight, eq. 6/7 as printed): GMMs, no particles."""
+    args = list(args)
+    if len(args) >= 8:
+        args[7] = _paper(args[7])
+    else:
+        kwargs["config"] = _paper(kwargs.get("config"))
+    return _select_next_view(*args, **kwargs)
 
 
 def _gmm(means, weights) -> LocationGMM:
@@ -34,7 +51,9 @@ def test_picks_the_heavier_nearer_component() -> None:
     assert choice.component == 1
     # the best candidate is the one on the robot's side of the heavy component
     np.testing.assert_allclose(choice.pose_xyyaw, [0.8, 0.0, 0.0], atol=1e-6)
-    np.testing.assert_allclose(choice.T_world_camera, camera_poses(choice.pose_xyyaw, 1.0))
+    # the head tilts toward the component mean 1.2 m ahead and 0.25 m below the camera
+    pitch = np.arctan2(1.0 - 0.75, 1.2)
+    np.testing.assert_allclose(choice.T_world_camera, camera_poses(choice.pose_xyyaw, 1.0, pitch))
     assert choice.utility == pytest.approx(0.7 + 0.1 / np.arctan(0.5 * 0.8))
     assert np.all(choice.feasible)
     assert choice.utility == np.max(choice.utilities)

@@ -12,6 +12,7 @@ from slim_fg.location_belief import DictRelationBeliefs
 from slim_fg.observation import Detection
 from slim_fg.scene.navigation import path_length_m
 from slim_fg.search import METHOD_NAMES, SearchAgent, get_method
+from slim_fg.search.agent import AgentConfig
 from slim_fg.search.episode import (
     EpisodeConfig,
     load_world,
@@ -89,8 +90,8 @@ def test_same_seed_same_episode_other_seed_other_episode(world):
     c = run_search(scene, search_world, "cup", "ihs-unknown", MARGINALS, seed=12, placement=1)
     ja, jb, jc = a.to_json(), b.to_json(), c.to_json()
     for data in (ja, jb, jc):
-        data.pop("wall_time_s")
-        data.pop("planning_time_s")
+        for wall_clock in ("wall_time_s", "planning_time_s", "planning_times_s"):
+            data.pop(wall_clock)
     assert ja == jb
     assert ja["trajectory"] != jc["trajectory"]
 
@@ -137,20 +138,29 @@ def test_agent_api_for_a_real_robot(world):
     assert agent.observe(search_world.observation(T, [])) is None
     choice = agent.next_view(np.array([1.0, 2.0]))
     assert search_world.clearance_m(choice.pose_xyyaw[None, :2])[0] > 0.0
-    # A detection the belief confirms (after a look or two) is reported; E must hold it.
+    # The paper's rule: the first detection of the target class ends the search; E must hold it.
     T2 = np.eye(4)
     T2[:3, 3] = [4.5, 2.1, scene.sensor.camera_height_m]
     cup = np.array([6.1, 2.1, 0.805])
     assert search_world.region.contains(T2, cup[None], "cup")[0]
-    confirmed = None
-    for _ in range(5):
-        confirmed = agent.observe(search_world.observation(T2, [Detection("cup", cup)]))
-        if confirmed is not None:
-            break
-    assert confirmed is not None
+    found = agent.observe(search_world.observation(T2, [Detection("cup", cup)]))
+    assert found is not None and np.allclose(found.position_m, cup)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_one_true_detection_moves_the_mass_there(world, seed):
+    """Paper profile (P_TP 1, P_FP 0) in the belief: after one detection >= 0.8 of the target
+    mass lies within 0.5 m of it (the issue's check), and the confirmed rule then fires."""
+    scene, search_world = world
+    config = AgentConfig(stop_rule="confirmed").with_detector(1.0, 0.0)
+    agent = SearchAgent.create(search_world, "cup", method="uds", config=config, seed=seed)
+    T = np.eye(4)
+    T[:3, 3] = [4.5, 2.1, scene.sensor.camera_height_m]
+    cup = np.array([6.1, 2.1, 0.805])
+    confirmed = agent.observe(search_world.observation(T, [Detection("cup", cup)]))
     belief = agent.target_belief
-    near = np.linalg.norm(belief.positions - cup, axis=1) <= agent.config.found_radius_m
-    assert belief.weights[near].sum() >= agent.config.found_mass
+    assert belief.weights[np.linalg.norm(belief.positions - cup, axis=1) <= 0.5].sum() >= 0.8
+    assert confirmed is not None
 
 
 def test_apartment_episode_finds_the_cup_with_the_bundled_kb():

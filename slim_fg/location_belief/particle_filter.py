@@ -41,6 +41,7 @@ from slim_fg.location_belief.config import ParticleFilterConfig
 from slim_fg.location_belief.particles import (
     FreeSpaceSampler,
     ObjectParticles,
+    RestingSurfaces,
     RoomRegion,
     free_space_sampler,
     prediction_sigma,
@@ -134,10 +135,14 @@ class BeliefEnvironment:
     rooms : the rooms, as fixed regions in the context potential and reinvigoration sources.
     free_space : sampler ``(n, rng) -> (n, 3)`` or (F, 3) free points [m]; None disables the
         uniform share of reinvigoration.
+    resting : object name -> :class:`~slim_fg.location_belief.particles.RestingSurfaces`: for
+        these objects (the search target) fresh particles are placed on observable resting
+        surfaces and carry the earlier views' evidence.
     """
 
     rooms: tuple[RoomRegion, ...] = ()
     free_space: FreeSpaceSampler | None = None
+    resting: Mapping[str, RestingSurfaces] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rooms", tuple(self.rooms))
@@ -453,36 +458,64 @@ def filter_step(
                 nb_src.append(NeighbourSource(ob.positions, weights[other], ob.spec.size_m, b))
         return room_src, nb_src
 
+    def _fresh_particles(
+        name: str, n_rel: int, n_unif: int, n_det: int, det: NDArray[np.float64], g: np.random.Generator
+    ) -> NDArray[np.float64]:
+        """Reinvigoration draws of one object; on observable resting surfaces where it has them."""
+        b = beliefs[name]
+        resting = environment.resting.get(name)
+        room_src, nb_src = sources(name)
+        fresh = draw_reinvigoration(
+            n_rel,
+            n_unif,
+            n_det,
+            size_i=b.spec.size_m,
+            rooms=room_src,
+            neighbours=nb_src,
+            free_space=environment.free_space if resting is None else resting.sample,
+            detected_positions=det,
+            detection_sigma_m=detection_sigma(b.spec.size_m, config.measurement),
+            config=ccfg,
+            rng=g,
+        )
+        placed = fresh.shape[0] - n_det  # relational and uniform draws; detection draws come last
+        if resting is not None and placed > 0:
+            snapped, ok = resting.snap(fresh[:placed])
+            if not ok.all():
+                snapped[~ok] = resting.sample(int((~ok).sum()), g)
+            fresh[:placed] = snapped
+        return fresh
+
     # Steps 1-3 per object (own generator): resample, predict, reinvigorate.
     n_re = round(rcfg.fraction * m)
     n_uniform = round(rcfg.uniform_share * n_re)
     predicted = np.empty((len(active), m, 3))
     prev_context = np.zeros((len(active), m))  # log phi_c each particle had (0: fresh)
+    fresh_evidence = np.zeros((len(active), m))  # earlier views' evidence a particle takes on
     for row, name in enumerate(active):  # a loop over objects; each step is vectorised over M
         b, g = beliefs[name], rngs[name]
         idx = resample(weights[name], config.resampler, rng=g)
         if b.log_context is not None:
             prev_context[row] = b.log_context[idx]
         x = predict_positions(b.positions[idx], prediction_sigma(b.spec, config.prediction), rng=g)
+        resting = environment.resting.get(name)
+        if resting is not None:
+            # A survivor's weight holds the earlier views' evidence at its old position; the
+            # prediction step moves it, so it takes the change of that evidence with it (a
+            # particle that drifts into a region the views emptied is emptied too).
+            before = resting.log_evidence(b.positions[idx])
+            after = resting.log_evidence(x)
+            with np.errstate(invalid="ignore"):
+                fresh_evidence[row] = np.where(np.isfinite(before), after - before, after)
         det = detections.get(b.class_name, np.empty((0, 3)))
-        room_src, nb_src = sources(name)
-        fresh = draw_reinvigoration(
-            n_re - n_uniform,
-            n_uniform,
-            round(rcfg.detection_fraction * m) if det.shape[0] else 0,
-            size_i=b.spec.size_m,
-            rooms=room_src,
-            neighbours=nb_src,
-            free_space=environment.free_space,
-            detected_positions=det,
-            detection_sigma_m=detection_sigma(b.spec.size_m, config.measurement),
-            config=ccfg,
-            rng=g,
-        )
+        n_det = round(rcfg.detection_fraction * m) if det.shape[0] else 0
+        fresh = _fresh_particles(name, n_re - n_uniform, n_uniform, n_det, det, g)
         if fresh.shape[0]:
             slots = g.permutation(m)[: fresh.shape[0]]  # random distinct slots
             x[slots] = fresh
             prev_context[row, slots] = 0.0
+            if resting is not None:
+                fresh_evidence[row, slots] = resting.log_evidence(fresh)
         predicted[row] = x
 
     # Step 4: weights of all particles of all objects at once.
@@ -497,7 +530,7 @@ def filter_step(
             applied = log_context - np.where(
                 np.isfinite(prev_context) & np.isfinite(log_context), prev_context, 0.0
             )
-        logw = logw - log_context + bounded_log_factor(applied, ccfg.max_ratio)
+        logw = logw - log_context + bounded_log_factor(applied, ccfg.max_ratio) + fresh_evidence
     totals = logsumexp(logw, axis=1) if active else np.zeros(0)
 
     # Step 5: objects whose weights all vanished are re-drawn from their sources.
@@ -510,25 +543,16 @@ def filter_step(
             det = detections.get(b.class_name, np.empty((0, 3)))
             n_det = round(share_det * m) if det.shape[0] else 0
             n_unif = round(rcfg.uniform_share * (m - n_det))
-            room_src, nb_src = sources(name)
-            fresh = draw_reinvigoration(
-                m - n_det - n_unif,
-                n_unif,
-                n_det,
-                size_i=b.spec.size_m,
-                rooms=room_src,
-                neighbours=nb_src,
-                free_space=environment.free_space,
-                detected_positions=det,
-                detection_sigma_m=detection_sigma(b.spec.size_m, config.measurement),
-                config=ccfg,
-                rng=g,
-            )
+            fresh = _fresh_particles(name, m - n_det - n_unif, n_unif, n_det, det, g)
             predicted[row, : fresh.shape[0]] = fresh[:m]
+            fresh_evidence[row] = 0.0
+            if name in environment.resting:
+                fresh_evidence[row] = environment.resting[name].log_evidence(predicted[row])
         n_edges = weigher.n_edges
         logw[rows] = weigher(reset, predicted[rows])  # all fresh: the full context, once
         log_context[rows] = weigher.log_context
         logw[rows] += bounded_log_factor(weigher.log_context, ccfg.max_ratio) - weigher.log_context
+        logw[rows] += fresh_evidence[rows]
         weigher.n_edges = n_edges  # count each edge once in the diagnostics
         totals[rows] = logsumexp(logw[rows], axis=1)
         dead = ~np.isfinite(totals)

@@ -22,6 +22,7 @@ __all__ = [
     "ObjectParticles",
     "ObjectSpec",
     "Region",
+    "RestingSurfaces",
     "RoomRegion",
     "free_space_sampler",
     "initialize_beliefs",
@@ -32,6 +33,29 @@ DEFAULT_INIT_CONFIG = InitConfig()
 
 #: ``(n, rng) -> (n, 3)`` points [m] drawn uniformly from the free space of the map.
 FreeSpaceSampler = Callable[[int, np.random.Generator], NDArray[np.float64]]
+
+
+class RestingSurfaces(Protocol):
+    """Where one object can rest and be seen, and what earlier views said there.
+
+    The filter uses it for the objects it is given for (the search target): their uniform draws
+    come from :meth:`sample`, their relational draws are moved onto a resting surface by
+    :meth:`snap` (those it cannot place are drawn by :meth:`sample`), and every fresh particle
+    gets :meth:`log_evidence` added to its log weight, so a re-drawn particle carries the
+    evidence of the earlier views as the surviving ones do.
+    """
+
+    def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """``n`` resting points (n, 3) [m] that some reachable pose can see and no view has ruled out."""
+        ...
+
+    def snap(self, points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Points (n, 3) moved to the nearest observable resting point; (n,) False where none is near."""
+        ...
+
+    def log_evidence(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n,) log-likelihood of the earlier views' detections at ``points`` (n, 3) (0: none)."""
+        ...
 
 
 @runtime_checkable

@@ -14,7 +14,8 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from functools import partial
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,7 @@ from numpy.typing import NDArray
 from slim_fg.location_belief import (
     BeliefUpdate,
     InitConfig,
+    MeasurementConfig,
     ObjectParticles,
     ObjectSpec,
     ParticleFilterConfig,
@@ -34,16 +36,26 @@ from slim_fg.observation import Detection, Observation
 from slim_fg.relation_graph.relations import Relation
 from slim_fg.scene.navigation import DistanceField
 from slim_fg.search.methods import SearchMethod
+from slim_fg.search.resting import ObservableResting
 from slim_fg.search.world import SearchWorld
-from slim_fg.sim.detector import camera_pose
 from slim_fg.view_planning.geometry import (  # re-export: look_at_pitch lives there now
     MAX_PITCH_RAD,  # noqa: F401
     SensorGeometry,
+    camera_poses,
     look_at_pitch,
 )
-from slim_fg.view_planning.next_view import PlannerConfig, ViewChoice, select_next_view
+from slim_fg.view_planning.next_view import (
+    NoFeasibleViewError,
+    ParticleCloud,
+    PlannerConfig,
+    ViewChoice,
+    select_next_view,
+)
 
 logger = logging.getLogger(__name__)
+
+#: The stopping rules of :class:`AgentConfig`.
+STOP_RULES: tuple[str, ...] = ("first-detection", "confirmed")
 
 
 @dataclass(frozen=True)
@@ -64,12 +76,22 @@ class AgentConfig:
     planner : candidate circle, gtsam optimisation and utility weights (alpha, beta, sigma); its
         sensor geometry is replaced by the scene's for the target's size class.
     tilt_camera : tilt the head toward the chosen component's mean (else a level camera).
-    found_radius_m : a target detection is confirmed when at least ``found_mass`` of the target
-        belief lies within this distance of it after the update [m].
+    stop_rule : ``'first-detection'`` (default, the paper: the search ends at the first detection
+        of the target class) or ``'confirmed'`` (for noisy detectors: a detection ends the search
+        only once the belief confirms it, see ``found_radius_m``).
+    found_radius_m : with ``'confirmed'``, a target detection is confirmed when at least
+        ``found_mass`` of the target belief lies within this distance of it after the update [m].
     found_mass : see ``found_radius_m``.
     converged_std_m : the target belief has converged (search ends, unsuccessfully) when the
         largest standard deviation of its particles stays below this [m] ...
-    converged_patience : ... for this many views in a row without a target detection.
+    converged_patience : ... for this many views in a row without a target detection, and the
+        belief's mean lay inside the region E of at least one executed view (a belief collapsed
+        where no view has looked is not a reason to stop).
+    min_coverage_mass : the coverage fallback's pose must see at least this share of the target
+        mass (a view of nothing is no view).
+    resting : the target's prior and every re-drawn particle lie on observable resting
+        surfaces and carry the earlier views' evidence (:mod:`slim_fg.search.resting`); False:
+        the resting lattice of the whole map, no evidence for re-drawn particles.
     """
 
     filter: ParticleFilterConfig = field(default_factory=ParticleFilterConfig)
@@ -80,12 +102,28 @@ class AgentConfig:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     cooccurrence_threshold: float = 0.2
     tilt_camera: bool = True
+    stop_rule: Literal["first-detection", "confirmed"] = "first-detection"
     found_radius_m: float = 0.5
     found_mass: float = 0.5
     converged_std_m: float = 0.15
     converged_patience: int = 4
+    min_coverage_mass: float = 0.02
+    resting: bool = True
+
+    def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
+        """This config with the belief's measurement model set to a detector's own rates."""
+        base = self.filter.measurement
+        measurement = MeasurementConfig.for_detector(
+            p_true_positive,
+            p_false_positive,
+            detection_sigma_m=base.detection_sigma_m,
+            detection_size_factor=base.detection_size_factor,
+        )
+        return replace(self, filter=replace(self.filter, measurement=measurement))
 
     def __post_init__(self) -> None:
+        if self.stop_rule not in STOP_RULES:
+            raise ValueError(f"AgentConfig.stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
         if not self.found_radius_m > 0.0:
             raise ValueError(f"AgentConfig.found_radius_m must be > 0, got {self.found_radius_m}")
         if not 0.0 < self.found_mass <= 1.0:
@@ -137,22 +175,40 @@ class SearchAgent:
         size_class = world.region.resolve(target.class_name)[1]
         sensor = SensorGeometry.from_sensor_config(world.scene.sensor, size_class)
         view = replace(cfg.planner.view, camera_height_m=float(world.scene.sensor.camera_height_m))
-        self.planner_config = replace(cfg.planner, sensor=sensor, view=view)
-        modes = {target.name: "unknown"}
-        modes.update({lm.name: method.landmark_mode for lm in self.landmarks})
-        self.beliefs: dict[str, ObjectParticles] = initialize_beliefs(
-            [target, *self.landmarks],
-            modes,
-            priors=priors,
-            free_space=world.sample_free,
-            config=cfg.init,
-            rng=rng,
+        robot = world.scene.robot
+        utility = replace(
+            cfg.planner.utility,
+            speed_m_s=float(robot.max_speed_mps),
+            look_time_s=float(robot.observation_time_s) or cfg.planner.utility.look_time_s,
         )
+        self.planner_config = replace(cfg.planner, sensor=sensor, view=view, utility=utility)
+        self.resting: ObservableResting | None = None
+        target_space: Any = world.sample_free
         self.environment = world.environment()
+        if cfg.resting:
+            self.resting = ObservableResting(world, target.class_name, cfg.filter.measurement)
+            target_space = partial(world.sample_observable, target.class_name)
+            self.environment = replace(self.environment, resting={target.name: self.resting})
+        self.beliefs: dict[str, ObjectParticles] = initialize_beliefs(
+            [target], {target.name: "unknown"}, free_space=target_space, config=cfg.init, rng=rng
+        )
+        self.beliefs.update(
+            initialize_beliefs(
+                list(self.landmarks),
+                {lm.name: method.landmark_mode for lm in self.landmarks},
+                priors=priors,
+                free_space=world.sample_free,
+                config=cfg.init,
+                rng=rng,
+            )
+            if self.landmarks
+            else {}
+        )
         self.class_of = {o.name: o.class_name for o in (target, *self.landmarks)}
         self.last_update: BeliefUpdate | None = None
         self.last_distances: DistanceField | None = None
         self._quiet_converged_views = 0
+        self._executed_views: list[NDArray[np.float64]] = []
 
     @classmethod
     def create(
@@ -178,7 +234,8 @@ class SearchAgent:
         kb : a knowledge base, a path to one, or None for the bundled one.
         priors : landmark name -> (3,) prior centre [m] (Known methods; default: the scene's
             landmark positions).
-        config : agent settings.
+        config : agent settings; default: :class:`AgentConfig` with the belief's measurement
+            model set to the rates of the scene's sensor block (``world.scene.sensor``).
         seed : seed or Generator of every random step.
         """
         from slim_fg.knowledge_base import load_knowledge_base
@@ -217,6 +274,9 @@ class SearchAgent:
             class_of.update({s.name: s.class_name for s in landmark_specs})
             class_of.update({r.name: r.class_name for r in world.rooms})
             marginals = InstanceMarginals(infer_relation_marginals(entities, prior), class_of)
+        if config is None:
+            sensor = scene.sensor
+            config = AgentConfig().with_detector(sensor.p_true_positive, sensor.p_false_positive)
         return cls(world, target_spec, landmark_specs, marginals, spec, priors=priors,
                    config=config, rng=make_rng(seed))
 
@@ -232,17 +292,35 @@ class SearchAgent:
             rng=self.rng,
         )
         self.beliefs = self.last_update.beliefs
-        confirmed = self._confirmed_detection(observation)
+        if self.resting is not None:
+            self.resting.add_view(observation)
+        self._executed_views.append(np.asarray(observation.camera_pose, dtype=np.float64))
+        if self.config.stop_rule == "first-detection":
+            detections = observation.detections_of(self.target.class_name)
+            confirmed = detections[0] if detections else None
+        else:
+            confirmed = self._confirmed_detection(observation)
         spread = float(np.sqrt(np.max(np.linalg.eigvalsh(self.target_belief.covariance()))))
-        if confirmed is None and spread < self.config.converged_std_m:
+        if confirmed is None and spread < self.config.converged_std_m and self._mean_was_viewed():
             self._quiet_converged_views += 1
         else:
             self._quiet_converged_views = 0
         return confirmed
 
+    def _mean_was_viewed(self) -> bool:
+        """Whether the target belief's mean lies in E of any executed view."""
+        mean = self.target_belief.mean()[None, :]
+        views = np.stack(self._executed_views)
+        return bool(self.world.region.contains_many(views, mean, self.target.class_name).any())
+
     @property
     def target_belief(self) -> ObjectParticles:
         return self.beliefs[self.target.name]
+
+    def unobservable_mass(self) -> float:
+        """Target belief mass that no reachable camera pose can see (see ``SearchWorld``)."""
+        belief = self.target_belief
+        return self.world.unobservable_mass(self.target.class_name, belief.positions, belief.weights)
 
     def _confirmed_detection(self, observation: Observation) -> Detection | None:
         belief = self.target_belief
@@ -282,6 +360,11 @@ class SearchAgent:
     ) -> NDArray[np.bool_]:
         return self.world.region.contains(T, points, self.class_of.get(name, name))
 
+    def _region_many(
+        self, T: NDArray[np.float64], points: NDArray[np.float64], name: str
+    ) -> NDArray[np.bool_]:
+        return self.world.region.contains_many(T, points, self.class_of.get(name, name))
+
     def coverage_view(
         self, robot_xy: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
@@ -292,12 +375,12 @@ class SearchAgent:
         infeasible. Candidates here stand on circles (1.0, 1.6, 2.2 m) around the 8 heaviest
         particles, face them with the head tilted toward them, must be collision-free and
         reachable, and are scored by the target's belief mass inside their region E (ties: the
-        nearer one).
+        nearer one); one must see at least ``AgentConfig.min_coverage_mass``.
 
         Returns
         -------
-        ``(pose_xyyaw (3,), T_world_camera (4, 4), mass in E)`` or None if nothing is feasible or
-        no pose sees any mass.
+        ``(pose_xyyaw (3,), T_world_camera (4, 4), mass in E)`` or None if nothing feasible sees
+        enough mass.
         """
         robot = np.asarray(robot_xy, dtype=np.float64).reshape(2)
         belief = self.target_belief
@@ -315,19 +398,16 @@ class SearchAgent:
             return None
         ok = ok[np.argsort(nav[ok], kind="stable")[:48]]  # the 48 nearest feasible ones
         height = float(self.world.scene.sensor.camera_height_m)
-        best: tuple[float, float, NDArray[np.float64], NDArray[np.float64]] | None = None
-        for k in ok:  # <= 48 candidate poses, one batched ray cast each
-            target_point = anchors[anchor[k]]
-            yaw = float(np.arctan2(target_point[1] - xy[k, 1], target_point[0] - xy[k, 0]))
-            T = camera_pose(float(xy[k, 0]), float(xy[k, 1]), yaw, height,
-                            look_at_pitch(xy[k], height, target_point))
-            mass = float(weights[self.world.region.contains(T, points, self.target.class_name)].sum())
-            key = (mass, -float(nav[k]))
-            if mass > 0.0 and (best is None or key > (best[0], best[1])):
-                best = (mass, -float(nav[k]), np.array([xy[k, 0], xy[k, 1], yaw]), T)
-        if best is None:
+        looked_at = anchors[anchor[ok]]
+        yaw = np.arctan2(looked_at[:, 1] - xy[ok, 1], looked_at[:, 0] - xy[ok, 0])
+        poses = np.column_stack([xy[ok], yaw])
+        T = camera_poses(poses, height, look_at_pitch(xy[ok], height, looked_at))
+        mass = self.world.region.contains_many(T, points, self.target.class_name) @ weights
+        key = np.lexsort((nav[ok], -mass))  # most mass first, then the nearer one
+        best = int(key[0])
+        if not mass[best] >= max(self.config.min_coverage_mass, 1e-12):
             return None
-        return best[2], best[3], best[0]
+        return poses[best], T[best], float(mass[best])
 
     def next_view(self, robot_xy: NDArray[np.float64]) -> ViewChoice:
         """Plan the next view pose from ``robot_xy`` (2,) [m] (one planning step).
@@ -339,17 +419,24 @@ class SearchAgent:
         """
         robot = np.asarray(robot_xy, dtype=np.float64).reshape(2)
         target_gmm = self.gmm(self.target.name)
+        by_mass = self.planner_config.omega == "visible-mass"
         landmark_gmms: dict[str, LocationGMM] = {}
+        landmark_clouds: dict[str, ParticleCloud] = {}
         cooccur: dict[str, float] = {}
         if self.method.utility == "hybrid":
-            cooccur = self.cooccurrence()
-            landmark_gmms = {
-                n: self.gmm(n) for n, c in cooccur.items() if c > self.config.cooccurrence_threshold
+            cooccur = {
+                n: c for n, c in self.cooccurrence().items() if c > self.config.cooccurrence_threshold
             }
-            cooccur = {n: cooccur[n] for n in landmark_gmms}
+            if by_mass:
+                landmark_clouds = {
+                    n: ParticleCloud(self.beliefs[n].positions, self.beliefs[n].weights) for n in cooccur
+                }
+            else:
+                landmark_gmms = {n: self.gmm(n) for n in cooccur}
         distances = self.world.navigation.distances_from(robot)
         self.last_distances = distances
-        choice = select_next_view(
+        target = self.target_belief
+        return select_next_view(
             target_gmm,
             landmark_gmms,
             cooccur,
@@ -361,12 +448,49 @@ class SearchAgent:
             target_class=self.target.name,
             method=self.method.utility,
             rng=self.rng,
+            target_particles=ParticleCloud(target.positions, target.weights),
+            landmark_particles=landmark_clouds,
+            region_many=self._region_many,
         )
-        # The planner optimises (x, y, yaw) with a level camera; the head then tilts toward the
-        # chosen component's mean (eq. 5's view direction v points at x_n in 3-D).
+
+    def plan(self, robot_xy: NDArray[np.float64]) -> PlannedView:
+        """The next view: the planner's choice, else the coverage fallback, else a turn on the spot.
+
+        ``robot_xy`` is the robot's (x, y, yaw) or (x, y) [m, m, rad]; the turn keeps the
+        position and adds one horizontal field of view to the yaw.
+        """
+        pose = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
+        self.last_distances = None
+        try:
+            choice = self.next_view(pose[:2])
+            mass = float(choice.visible_mass[choice.index])
+            return PlannedView(choice.pose_xyyaw, choice.T_world_camera, mass, "planner")
+        except NoFeasibleViewError:
+            pass
+        fallback = self.coverage_view(pose[:2])
+        if fallback is not None:
+            logger.info("no feasible GMM view; coverage fallback sees %.2f of the mass", fallback[2])
+            return PlannedView(fallback[0], fallback[1], fallback[2], "coverage")
+        logger.info("no feasible view; turning on the spot")
+        yaw = float(pose[2]) if pose.size > 2 else 0.0
+        goal = np.array([pose[0], pose[1], yaw + float(self.world.scene.sensor.hfov_rad)])
         height = float(self.world.scene.sensor.camera_height_m)
-        x, y, yaw = (float(v) for v in choice.pose_xyyaw)
-        pitch = 0.0
-        if self.config.tilt_camera:
-            pitch = look_at_pitch(choice.pose_xyyaw[:2], height, target_gmm.means[choice.component])
-        return replace(choice, T_world_camera=camera_pose(x, y, yaw, height, pitch))
+        return PlannedView(goal, camera_poses(goal, height), float("nan"), "turn")
+
+
+@dataclass(frozen=True)
+class PlannedView:
+    """The next view pose and where it came from.
+
+    Attributes
+    ----------
+    pose_xyyaw : (3,) base pose (x [m], y [m], yaw [rad]).
+    T_world_camera : (4, 4) camera pose with the head tilt.
+    expected_mass : target belief mass the planner expects in its E (NaN for a blind turn).
+    source : ``'planner'`` (U_DS / U_HS), ``'coverage'`` (the fallback) or ``'turn'``.
+    """
+
+    pose_xyyaw: NDArray[np.float64]
+    T_world_camera: NDArray[np.float64]
+    expected_mass: float
+    source: str

@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -46,8 +46,8 @@ from slim_fg.search.methods import SearchMethod, get_method
 from slim_fg.search.world import SearchWorld, WorldConfig
 from slim_fg.seeding import make_rng
 from slim_fg.sim.detector import Detector, camera_pose
+from slim_fg.sim.profiles import SensorProfile, get_profile
 from slim_fg.sim.sanity import nearest_detecting_path_m
-from slim_fg.view_planning.next_view import NoFeasibleViewError
 from slim_fg.vocabulary import load_vocabulary
 
 logger = logging.getLogger(__name__)
@@ -67,6 +67,9 @@ class EpisodeConfig:
     max_time_s : search time limit [s] (paper: 5 minutes).
     max_views : hard cap on view poses (a guard; the time limit normally ends a search first).
     known_prior_variance_m2 : variance of the Known methods' landmark prior in x and y [m^2].
+    sensor_profile : the detector's error rates, a name of :data:`slim_fg.sim.profiles.PROFILES`
+        (default ``'paper'``: P_TP 1, P_FP 0) or None for the scene file's own sensor block. The
+        simulated detector and the belief's measurement model both take it.
     record_beliefs : keep particle snapshots per step (for ``--gif``).
     world : map resolutions.
     agent : the agent's settings.
@@ -75,6 +78,7 @@ class EpisodeConfig:
     max_time_s: float = DEFAULT_MAX_TIME_S
     max_views: int = 80
     known_prior_variance_m2: float = KNOWN_PRIOR_VARIANCE_M2
+    sensor_profile: str | None = "paper"
     record_beliefs: bool = False
     world: WorldConfig = field(default_factory=WorldConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
@@ -89,6 +93,8 @@ class EpisodeConfig:
                 "EpisodeConfig.known_prior_variance_m2 must be >= 0, got "
                 f"{self.known_prior_variance_m2}"
             )
+        if self.sensor_profile is not None:
+            get_profile(self.sensor_profile)
 
 
 @dataclass(frozen=True)
@@ -102,7 +108,13 @@ class BeliefSnapshot:
 
 @dataclass
 class EpisodeLog:
-    """What happened in one episode (the fields of ``slim-fg search --json``)."""
+    """What happened in one episode (the fields of ``slim-fg search --json``).
+
+    Per view pose k (lists of length ``views``): ``planning_times_s[k]`` the planning step's wall
+    time [s], ``view_mass[k]`` the target belief mass the planner expected inside the chosen
+    pose's E. Per observation (length ``views + 1``): ``unobservable_mass`` the target belief
+    mass after the update that no reachable pose can see.
+    """
 
     scene: str
     target: str
@@ -120,6 +132,10 @@ class EpisodeLog:
     target_position: list[float] = field(default_factory=list)
     oracle_path_length_m: float | None = None
     planning_time_s: float = 0.0
+    planning_times_s: list[float] = field(default_factory=list)
+    view_mass: list[float] = field(default_factory=list)
+    unobservable_mass: list[float] = field(default_factory=list)
+    sensor_profile: str = "paper"
     wall_time_s: float = 0.0
     snapshots: list[BeliefSnapshot] = field(default_factory=list, repr=False)
 
@@ -233,6 +249,11 @@ def noisy_priors(
     return priors
 
 
+def sensor_profile(scene: Scene, name: str | None) -> SensorProfile:
+    """The episode's detector rates: the named profile, or the scene's own (None)."""
+    return SensorProfile.of_sensor(scene.sensor) if name is None else get_profile(name)
+
+
 # --- oracle --------------------------------------------------------------------------------
 def oracle_path_length(
     scene: Scene, world: SearchWorld, detector: Detector, target: SceneObject
@@ -282,6 +303,8 @@ def run_search(
     target_obj = resolve_target(scene, target)
     k = placement % len(target_obj.placements)
     trial_scene = scene.with_placements({target_obj.id: k})
+    profile = sensor_profile(scene, cfg.sensor_profile)
+    trial_scene = replace(trial_scene, sensor=profile.apply(trial_scene.sensor))
     target_obj = trial_scene.object(target_obj.id)
     rng = make_rng(seed)
     rng_prior, rng_agent, rng_sensor = rng.spawn(3)
@@ -294,7 +317,7 @@ def run_search(
         marginals,
         spec,
         priors=priors,
-        config=cfg.agent,
+        config=cfg.agent.with_detector(profile.p_true_positive, profile.p_false_positive),
         rng=rng_agent,
     )
     robot = scene.robot
@@ -302,9 +325,11 @@ def run_search(
     height = float(scene.sensor.camera_height_m)
     trajectory: list[list[float]] = [[float(v) for v in pose]]
     view_poses: list[list[float]] = []
+    planning_times: list[float] = []
+    view_mass: list[float] = []
+    unobservable: list[float] = []
     elapsed = 0.0
     path_m = 0.0
-    planning_s = 0.0
     views = 0
     termination = "timeout"
     found: str | None = None
@@ -316,6 +341,7 @@ def run_search(
         observation = detector.observe(T_view, rng=rng_sensor)
         elapsed += robot.observation_time_s
         confirmed = agent.observe(observation)
+        unobservable.append(agent.unobservable_mass())
         if cfg.record_beliefs:
             snapshots.append(_snapshot(agent, pose))
         if confirmed is not None:
@@ -335,20 +361,9 @@ def run_search(
             termination = "max-views"
             break
         t_plan = time.perf_counter()
-        agent.last_distances = None
-        try:
-            choice = agent.next_view(pose[:2])
-            goal, T_next = choice.pose_xyyaw, choice.T_world_camera
-        except NoFeasibleViewError:
-            fallback = agent.coverage_view(pose[:2])
-            if fallback is not None:
-                logger.info("no feasible GMM view; coverage fallback sees %.2f of the mass", fallback[2])
-                goal, T_next = fallback[0], fallback[1]
-            else:
-                logger.info("no feasible view; turning on the spot")
-                goal = pose + np.array([0.0, 0.0, scene.sensor.hfov_rad])
-                T_next = camera_pose(float(goal[0]), float(goal[1]), float(goal[2]), height)
-        planning_s += time.perf_counter() - t_plan
+        planned = agent.plan(pose)
+        goal, T_next = planned.pose_xyyaw, planned.T_world_camera
+        planning_times.append(time.perf_counter() - t_plan)
         try:
             distances = agent.last_distances or world.navigation.distances_from(pose[:2])
             path = distances.path_to(goal[:2])
@@ -370,6 +385,7 @@ def run_search(
         T_view = T_next
         trajectory.append([float(v) for v in pose])
         view_poses.append([float(v) for v in pose])
+        view_mass.append(float(planned.expected_mass))
         views += 1
 
     oracle_m = oracle_path_length(trial_scene, world, detector, target_obj) if oracle else None
@@ -389,7 +405,11 @@ def run_search(
         found_object=found,
         target_position=[float(v) for v in target_obj.box.center],
         oracle_path_length_m=oracle_m,
-        planning_time_s=float(planning_s),
+        planning_time_s=float(sum(planning_times)),
+        planning_times_s=[float(t) for t in planning_times],
+        view_mass=view_mass,
+        unobservable_mass=[float(u) for u in unobservable],
+        sensor_profile=profile.name,
         wall_time_s=float(time.perf_counter() - t_wall),
         snapshots=snapshots,
     )
@@ -451,4 +471,5 @@ __all__ = [
     "resolve_target",
     "run_episode",
     "run_search",
+    "sensor_profile",
 ]

@@ -17,7 +17,12 @@ from numpy.typing import NDArray
 from slim_fg.location_gmm import LocationGMM
 from slim_fg.view_planning.geometry import camera_poses
 
-__all__ = ["ViewCandidates", "ViewConfig", "generate_view_candidates"]
+__all__ = [
+    "ViewCandidates",
+    "ViewConfig",
+    "generate_view_candidates",
+    "particle_view_candidates",
+]
 
 
 @dataclass(frozen=True)
@@ -156,4 +161,44 @@ def generate_view_candidates(
         component=component,
         weight=gmm.weights[component],
         camera_height_m=float(cfg.camera_height_m),
+    )
+
+
+def particle_view_candidates(
+    positions: NDArray[np.float64],
+    weights: NDArray[np.float64],
+    camera_height_m: float,
+    *,
+    n_anchors: int = 16,
+    radii_m: tuple[float, ...] = (1.0, 1.6, 2.2),
+    n_bearings: int = 8,
+) -> ViewCandidates:
+    """Poses on circles around particles drawn by weight, each facing its particle.
+
+    The anchors are ``n_anchors`` particles picked by deterministic systematic resampling (offset
+    1/2), so heavy regions get more anchors; around each, ``n_bearings`` poses per radius face it.
+    ``component`` is -1 and ``weight`` 0 (they belong to no GMM component).
+
+    Returns
+    -------
+    ViewCandidates with ``n_anchors * len(radii_m) * n_bearings`` rows (0 if there are no
+    particles).
+    """
+    pts = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    w = np.asarray(weights, dtype=np.float64).reshape(-1)
+    if pts.shape[0] == 0 or n_anchors < 1 or not w.sum() > 0:
+        empty = np.zeros((0, 3))
+        return ViewCandidates(empty, empty, np.zeros(0, np.intp), np.zeros(0), camera_height_m)
+    cumulative = np.cumsum(w) / w.sum()
+    picks = np.minimum(np.searchsorted(cumulative, (np.arange(n_anchors) + 0.5) / n_anchors), pts.shape[0] - 1)
+    anchors = pts[picks]  # (A, 3)
+    angles = np.linspace(0.0, 2.0 * np.pi, n_bearings, endpoint=False)
+    ring = np.stack([np.cos(angles), np.sin(angles)], axis=-1)  # (B, 2)
+    offsets = (np.asarray(radii_m, dtype=np.float64)[:, None, None] * ring[None]).reshape(-1, 2)
+    xy = (anchors[:, None, :2] + offsets[None]).reshape(-1, 2)
+    targets = np.repeat(anchors, offsets.shape[0], axis=0)
+    yaw = np.arctan2(targets[:, 1] - xy[:, 1], targets[:, 0] - xy[:, 0])
+    n = xy.shape[0]
+    return ViewCandidates(
+        np.column_stack([xy, yaw]), targets, np.full(n, -1, np.intp), np.zeros(n), camera_height_m
     )

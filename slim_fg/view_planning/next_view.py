@@ -26,8 +26,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.location_gmm import LocationGMM
-from slim_fg.view_planning.candidates import ViewCandidates, ViewConfig, generate_view_candidates
-from slim_fg.view_planning.geometry import RegionFn, SensorGeometry, camera_poses
+from slim_fg.view_planning.candidates import (
+    ViewCandidates,
+    ViewConfig,
+    generate_view_candidates,
+    particle_view_candidates,
+)
+from slim_fg.view_planning.geometry import RegionFn, SensorGeometry, camera_poses, look_at_pitch
 from slim_fg.view_planning.pose_optimization import (
     ClearanceFn,
     PoseOptimizationConfig,
@@ -42,9 +47,12 @@ from slim_fg.view_planning.utility import (
 )
 
 __all__ = [
+    "OMEGA_MODES",
     "NavDistanceFn",
     "NoFeasibleViewError",
+    "ParticleCloud",
     "PlannerConfig",
+    "RegionManyFn",
     "ViewChoice",
     "landmark_visibility",
     "select_next_view",
@@ -55,6 +63,21 @@ __all__ = [
 NavDistanceFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 Method = Literal["hybrid", "direct"]
+
+#: What stands for omega_n (see :class:`PlannerConfig`).
+OMEGA_MODES: tuple[str, ...] = ("visible-mass", "component-weight")
+
+#: ``(T_world_camera (n, 4, 4), points (m, 3) [m], class name) -> bool (n, m)``: E of many poses
+#: at once (e.g. ``EffectiveRegion.contains_many``).
+RegionManyFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray[np.bool_]]
+
+
+@dataclass(frozen=True)
+class ParticleCloud:
+    """A weighted particle belief as the planner sees it: (M, 3) positions [m], (M,) weights."""
+
+    positions: NDArray[np.float64]
+    weights: NDArray[np.float64]
 
 
 class NoFeasibleViewError(RuntimeError):
@@ -72,6 +95,20 @@ class PlannerConfig:
     optimization : noise models, margins and solver settings of the gtsam problem.
     utility : alpha, beta, sigma, d_min_m of U_DS / U_HS.
     fallback_radius_scales : radius multipliers tried in turn when no candidate is feasible.
+    omega : what stands for omega_n in U_DS / U_HS. ``'visible-mass'`` (default): the target
+        belief mass inside the candidate's region E (the head tilted as it will really be),
+        and for U_HS the landmark mass in E in place of omega^j_n I^j_n; a candidate is
+        feasible when it is collision-free, reachable and sees at least ``min_visible_mass``.
+        ``'component-weight'``: the paper as printed, omega_n = the weight of the component the
+        candidate looks at, feasible when the component mean is in E.
+    tilt_camera : the candidate's head tilts toward its component mean (pitch clipped to
+        :data:`~slim_fg.view_planning.geometry.MAX_PITCH_RAD`) for the feasibility and mass
+        tests and the returned pose; False keeps a level camera.
+    min_visible_mass : with ``'visible-mass'``, the least target mass a feasible candidate sees.
+    particle_anchors : with ``'visible-mass'``, besides the paper's circles around the component
+        means, candidates stand on circles (1.0, 1.6, 2.2 m, 8 bearings) around this many
+        particles drawn by weight, facing them (0: the paper's candidates only). A broad
+        component's mean often floats where no pose sees much of its mass.
     """
 
     view: ViewConfig = field(default_factory=ViewConfig)
@@ -79,12 +116,22 @@ class PlannerConfig:
     optimization: PoseOptimizationConfig = field(default_factory=PoseOptimizationConfig)
     utility: UtilityConfig = field(default_factory=UtilityConfig)
     fallback_radius_scales: tuple[float, ...] = (0.7, 1.5)
+    omega: Literal["visible-mass", "component-weight"] = "visible-mass"
+    tilt_camera: bool = True
+    min_visible_mass: float = 0.01
+    particle_anchors: int = 16
 
     def __post_init__(self) -> None:
         scales = tuple(float(s) for s in self.fallback_radius_scales)
         if any(not (np.isfinite(s) and s > 0.0) for s in scales):
             raise ValueError(f"PlannerConfig.fallback_radius_scales must be > 0, got {scales}")
         object.__setattr__(self, "fallback_radius_scales", scales)
+        if self.omega not in OMEGA_MODES:
+            raise ValueError(f"PlannerConfig.omega must be one of {OMEGA_MODES}, got {self.omega!r}")
+        if not 0.0 <= float(self.min_visible_mass) <= 1.0:
+            raise ValueError(
+                f"PlannerConfig.min_visible_mass must be in [0, 1], got {self.min_visible_mass!r}"
+            )
 
     @classmethod
     def from_sensor_config(
@@ -131,7 +178,9 @@ class ViewChoice:
     optimization : the optimiser's diagnostics for them (clearance, bearing error, ...).
     feasible : (n,) collision-free, target mean in E, and reachable.
     nav_distance_m : (n,) navigation distance [m] (inf where not computed or unreachable).
-    landmark_bonus : (n,) ``max CoOccur * omega^j_n * I^j_n`` (0 for ``'direct'``).
+    landmark_bonus : (n,) ``max CoOccur * omega^j_n * I^j_n`` (0 for ``'direct'``); with
+        ``omega = 'visible-mass'`` ``max_j CoOccur * (landmark j's mass in E)``.
+    visible_mass : (n,) target belief mass in each candidate's E (NaN where not computed).
     utilities : (n,) utility per candidate, ``-inf`` where infeasible.
     radius_m : circle radius of the final attempt [m].
     timings_s : wall time per stage [s]: candidates, optimization, navigation, landmarks,
@@ -149,6 +198,7 @@ class ViewChoice:
     feasible: NDArray[np.bool_]
     nav_distance_m: NDArray[np.float64]
     landmark_bonus: NDArray[np.float64]
+    visible_mass: NDArray[np.float64]
     utilities: NDArray[np.float64]
     radius_m: float
     timings_s: Mapping[str, float]
@@ -202,6 +252,48 @@ def landmark_visibility(
     return score, visible
 
 
+def _concatenate(a: ViewCandidates, b: ViewCandidates) -> ViewCandidates:
+    """Candidates of ``a`` then ``b`` (same camera height)."""
+    return ViewCandidates(
+        np.vstack([a.poses_xyyaw, b.poses_xyyaw]),
+        np.vstack([a.targets, b.targets]),
+        np.concatenate([a.component, b.component]),
+        np.concatenate([a.weight, b.weight]),
+        a.camera_height_m,
+    )
+
+
+def _stacked(region: RegionFn) -> RegionManyFn:
+    """E of many poses from a one-pose region test (a loop over poses)."""
+
+    def many(T: NDArray[np.float64], points: NDArray[np.float64], class_name: str) -> NDArray[np.bool_]:
+        rows = [np.asarray(region(T[k], points, class_name), dtype=bool).reshape(-1) for k in range(T.shape[0])]
+        return np.stack(rows) if rows else np.zeros((0, points.shape[0]), dtype=bool)
+
+    return many
+
+
+def _landmark_mass_terms(
+    T_world_camera: NDArray[np.float64],
+    landmark_particles: Mapping[str, ParticleCloud],
+    cooccurrence: Mapping[str, float],
+    region_many: RegionManyFn,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """U_HS's landmark term with ``omega^j_n I^j_n`` replaced by landmark j's mass in E.
+
+    Returns ``(score (L,), visible (n, L))`` in the form :func:`landmark_bonus` takes: with
+    ``score = 1`` and ``visible`` holding ``CoOccur_j * mass_j(E_k)`` the max over landmarks is
+    the bonus.
+    """
+    names = [n for n in landmark_particles if float(cooccurrence.get(n, 0.0)) > 0.0]
+    values = np.zeros((T_world_camera.shape[0], len(names)))
+    for j, name in enumerate(names):  # a loop over co-occurring landmarks (few)
+        cloud = landmark_particles[name]
+        seen = np.asarray(region_many(T_world_camera, cloud.positions, name), dtype=bool)
+        values[:, j] = float(cooccurrence[name]) * (seen @ np.asarray(cloud.weights, dtype=np.float64))
+    return np.ones(len(names)), values
+
+
 def _check_xy(robot_xy: NDArray[np.float64]) -> NDArray[np.float64]:
     xy = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
     if xy.shape != (2,) or not np.all(np.isfinite(xy)):
@@ -222,13 +314,17 @@ def select_next_view(
     target_class: str,
     method: Method = "hybrid",
     rng: np.random.Generator | None = None,
+    target_particles: ParticleCloud | None = None,
+    landmark_particles: Mapping[str, ParticleCloud] | None = None,
+    region_many: RegionManyFn | None = None,
 ) -> ViewChoice:
     """Choose the next camera view pose for finding the target (one planning step).
 
     Parameters
     ----------
     target_gmm : GMM of the target's location.
-    landmark_gmms : landmark name -> GMM (used by ``'hybrid'`` only; may be empty).
+    landmark_gmms : landmark name -> GMM (used by ``'hybrid'`` with ``omega =
+        'component-weight'``; may be empty).
     cooccurrence : landmark name -> CoOccur(o, o^j) = 1 - B(R_target,j = Disjoint).
     robot_xy : (2,) robot position [m].
     nav_distance : all-goals navigation distance from the robot, ``goals (n, 2) -> (n,)`` [m];
@@ -240,6 +336,11 @@ def select_next_view(
     target_class : class name of the target (passed to ``in_region``).
     method : ``'hybrid'`` (U_HS, eq. 7) or ``'direct'`` (U_DS, eq. 6).
     rng : random generator, needed only when ``config.view.phase_rad`` is None.
+    target_particles : the target belief (needed by ``omega = 'visible-mass'``).
+    landmark_particles : landmark name -> its belief (``'hybrid'`` with ``'visible-mass'``;
+        names must be keys of ``cooccurrence``).
+    region_many : E of many poses at once ``(T (n, 4, 4), points (m, 3), class) -> (n, m)``;
+        None stacks ``in_region`` per pose.
 
     Returns
     -------
@@ -251,6 +352,7 @@ def select_next_view(
         1. ``method`` is not ``'hybrid'`` or ``'direct'``.
         2. ``robot_xy`` is not two finite numbers.
         3. ``cooccurrence`` lacks a landmark of ``landmark_gmms`` or has values outside [0, 1].
+        4. ``omega = 'visible-mass'`` without ``target_particles``.
     NoFeasibleViewError
         No candidate is feasible at the configured radius nor at any fallback radius.
     """
@@ -258,8 +360,12 @@ def select_next_view(
         raise ValueError(f"method must be 'hybrid' or 'direct', got {method!r}")
     cfg = config if config is not None else PlannerConfig()
     robot = _check_xy(robot_xy)
+    by_mass = cfg.omega == "visible-mass"
+    if by_mass and target_particles is None:
+        raise ValueError("PlannerConfig.omega = 'visible-mass' needs target_particles")
     t_start = time.perf_counter()
     region: RegionFn = in_region if in_region is not None else cfg.sensor.region_fn()
+    many: RegionManyFn = region_many if region_many is not None else _stacked(region)
 
     def target_region(T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.bool_]:
         return region(T, points, target_class)
@@ -276,10 +382,29 @@ def select_next_view(
         opt = optimize_view_poses(
             initial, clearance, cfg.sensor, cfg.optimization, in_region=target_region
         )
-        t2 = time.perf_counter()
         candidates = opt.candidates
+        clear = opt.clearance_m
+        if by_mass and cfg.particle_anchors and target_particles is not None:
+            extra = particle_view_candidates(
+                target_particles.positions,
+                target_particles.weights,
+                candidates.camera_height_m,
+                n_anchors=cfg.particle_anchors,
+                radii_m=tuple(r * scale for r in (1.0, 1.6, 2.2)),
+            )
+            candidates = _concatenate(candidates, extra)
+            extra_clear = np.asarray(clearance(extra.poses_xyyaw[:, :2]), dtype=np.float64).reshape(-1)
+            clear = np.concatenate([clear, np.where(np.isnan(extra_clear), -np.inf, extra_clear)])
         n = len(candidates)
-        feasible = opt.feasible.copy()
+        height = candidates.camera_height_m
+        pitch = (
+            look_at_pitch(candidates.poses_xyyaw[:, :2], height, candidates.targets)
+            if cfg.tilt_camera and n
+            else np.zeros(n)
+        )
+        T_all = camera_poses(candidates.poses_xyyaw, height, pitch) if n else np.zeros((0, 4, 4))
+        feasible = clear > cfg.optimization.min_clearance_m
+        t2 = time.perf_counter()
         nav = np.full(n, np.inf)
         idx = np.flatnonzero(feasible)
         if idx.size:
@@ -296,20 +421,29 @@ def select_next_view(
         feasible &= np.isfinite(nav)
         idx = np.flatnonzero(feasible)
         t3 = time.perf_counter()
+        mass = np.full(n, np.nan)
+        if by_mass and idx.size:
+            assert target_particles is not None
+            seen = np.asarray(many(T_all[idx], target_particles.positions, target_class), dtype=bool)
+            mass[idx] = seen @ np.asarray(target_particles.weights, dtype=np.float64)
+            feasible[idx] &= mass[idx] >= max(cfg.min_visible_mass, 1e-12)
+        elif idx.size:  # eq. 5: the (tilted) camera must see its component mean
+            for k in idx:
+                feasible[k] = bool(np.asarray(target_region(T_all[k], candidates.targets[k][None, :])).reshape(-1)[0])
+        idx = np.flatnonzero(feasible)
         bonus = np.zeros(n)
         score, visible = np.zeros(0), np.zeros((idx.size, 0), dtype=bool)
-        if method == "hybrid" and idx.size and landmark_gmms:
-            score, visible = landmark_visibility(
-                camera_poses(candidates.poses_xyyaw[idx], candidates.camera_height_m),
-                landmark_gmms,
-                cooccurrence,
-                region,
-            )
+        if method == "hybrid" and idx.size:
+            if by_mass and landmark_particles:
+                score, visible = _landmark_mass_terms(T_all[idx], landmark_particles, cooccurrence, many)
+            elif not by_mass and landmark_gmms:
+                score, visible = landmark_visibility(T_all[idx], landmark_gmms, cooccurrence, region)
             bonus[idx] = landmark_bonus(score, visible)
         t4 = time.perf_counter()
         utilities = np.full(n, -np.inf)
         if idx.size:
-            w, d = candidates.weight[idx], nav[idx]
+            w = mass[idx] if by_mass else candidates.weight[idx]
+            d = nav[idx]
             if method == "hybrid":
                 utilities[idx] = hybrid_search_utility(w, d, score, visible, cfg.utility)
             else:
@@ -323,7 +457,7 @@ def select_next_view(
             pose = candidates.poses_xyyaw[best].copy()
             return ViewChoice(
                 pose_xyyaw=pose,
-                T_world_camera=camera_poses(pose, candidates.camera_height_m),
+                T_world_camera=T_all[best].copy(),
                 utility=float(utilities[best]),
                 index=best,
                 component=int(candidates.component[best]),
@@ -333,6 +467,7 @@ def select_next_view(
                 feasible=feasible,
                 nav_distance_m=nav,
                 landmark_bonus=bonus,
+                visible_mass=mass,
                 utilities=utilities,
                 radius_m=float(view_cfg.radius_m),
                 timings_s=MappingProxyType(timings),

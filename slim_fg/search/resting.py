@@ -1,0 +1,89 @@
+"""The target's resting surfaces as the belief uses them: observable resting points and view evidence.
+
+Input: the agent's :class:`~slim_fg.search.world.SearchWorld` (its resting-point lattice and which
+of its points a reachable camera pose can see), the target class and the belief's measurement
+model. Output: an :class:`ObservableResting`, the
+:class:`~slim_fg.location_belief.particles.RestingSurfaces` of the target: fresh particles are
+drawn on observable resting points (floor and furniture tops that some reachable pose sees) and
+carry the log-likelihood of every earlier view, kept per lattice point.
+
+The evidence map: after a view without a detection of the target class, each lattice point in the
+view's E adds ``log(P_FN / P_TN)`` (``-inf`` for the paper's perfect detector, P_FN = 0); a view
+with a target detection leaves the map as it is (its positive evidence lives in the surviving
+particles). A point is looked up at its nearest lattice point within
+:data:`EVIDENCE_RADIUS_M` (farther points: 0, no evidence).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import cKDTree
+
+from slim_fg.location_belief import MeasurementConfig
+from slim_fg.observation import Observation
+from slim_fg.search.world import SearchWorld
+
+__all__ = ["EVIDENCE_RADIUS_M", "ObservableResting"]
+
+#: A particle takes the evidence of its nearest lattice point within this distance [m] (the
+#: lattice step is 0.2 m, so every resting point has one within 0.15 m).
+EVIDENCE_RADIUS_M = 0.3
+
+
+class ObservableResting:
+    """Observable resting points of one target class, with the evidence of the views so far.
+
+    Parameters
+    ----------
+    world : the agent's map.
+    class_name : the target's class (E and the range depend on it).
+    measurement : the belief's measurement model (P_FN, P_TN of a negative view).
+    """
+
+    def __init__(self, world: SearchWorld, class_name: str, measurement: MeasurementConfig) -> None:
+        self.world = world
+        self.class_name = class_name
+        self.points = world.free_points  # (F, 3) the whole lattice
+        self.observable = world.observable_mask(class_name)  # (F,)
+        self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
+        with np.errstate(divide="ignore"):
+            ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
+            self.negative_log_ratio = float(np.log(ratio))
+        self._tree = cKDTree(self.points) if self.points.shape[0] else None
+
+    def add_view(self, observation: Observation) -> None:
+        """Fold one view into the evidence map (only views without a target detection count)."""
+        if observation.detections_of(self.class_name) or observation.in_region is None:
+            return
+        candidates = np.flatnonzero(self.observable & np.isfinite(self.log_map))
+        if candidates.size == 0:
+            return
+        inside = np.asarray(observation.in_region(self.points[candidates], self.class_name), dtype=bool)
+        self.log_map[candidates[inside]] += self.negative_log_ratio
+
+    def cleared_share(self) -> float:
+        """Share of the observable resting points that the views have ruled out (P_FN = 0)."""
+        n = int(self.observable.sum())
+        return float(np.sum(self.observable & ~np.isfinite(self.log_map)) / n) if n else 0.0
+
+    # --- RestingSurfaces ----------------------------------------------------------------------
+    def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """``n`` observable resting points not ruled out by a view (all observable if none is left)."""
+        open_points = self.observable & np.isfinite(self.log_map)
+        if not open_points.any():
+            return self.world.sample_observable(self.class_name, n, rng)
+        index = np.flatnonzero(open_points)
+        return self.points[index[rng.integers(0, index.size, size=n)]].copy()
+
+    def snap(self, points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """The nearest observable resting point of each point (within 0.6 m), see ``snap_to_observable``."""
+        return self.world.snap_to_observable(self.class_name, points)
+
+    def log_evidence(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(n,) the evidence map at the nearest lattice point within :data:`EVIDENCE_RADIUS_M`."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self._tree is None or pts.shape[0] == 0:
+            return np.zeros(pts.shape[0])
+        distance, index = self._tree.query(pts, k=1)
+        return np.where(distance <= EVIDENCE_RADIUS_M, self.log_map[index], 0.0)
