@@ -59,11 +59,10 @@ def timed_episode(episode_fn: EpisodeFn, spec: EpisodeSpec) -> tuple[dict, float
     so it is not shipped back from the worker.
     """
     started = time.perf_counter()
-    result = dict(
-        episode_fn(
-            spec.scene_path, spec.target, spec.method, spec.seed, spec.placement, spec.kb_path
-        )
-    )
+    args = (spec.scene_path, spec.target, spec.method, spec.seed, spec.placement, spec.kb_path)
+    # Only a non-default variant is passed, so episode functions without the keyword still work.
+    extra = {} if spec.variant == "default" else {"variant": spec.variant}
+    result = dict(episode_fn(*args, **extra))
     wall_time_s = time.perf_counter() - started
     if spec.trial != 0:
         result.pop("trajectory", None)

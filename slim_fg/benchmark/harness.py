@@ -187,6 +187,7 @@ class EpisodeSpec:
     placement : target placement index: the ``trial mod n``-th of the target's ``n``
         searchable placements (``trial mod n_placements`` in a scene without marks).
     kb_path : knowledge base passed to the episode (None: the episode's default).
+    variant : episode configuration (:mod:`slim_fg.search.variants`), ``'default'`` for ours.
     """
 
     scene_path: str
@@ -197,6 +198,7 @@ class EpisodeSpec:
     seed: int
     placement: int
     kb_path: str | None = None
+    variant: str = "default"
 
     @property
     def key(self) -> str:
@@ -219,6 +221,7 @@ class BenchmarkConfig:
     executor : ``"process"`` (local process pool) or ``"dask"``.
     scheduler : dask scheduler address; None with ``executor="dask"`` starts a local cluster.
     kb_path : knowledge base for every episode (None: the episode's default).
+    variant : episode configuration for every episode (:mod:`slim_fg.search.variants`).
     """
 
     scenes: tuple[str, ...]
@@ -230,6 +233,7 @@ class BenchmarkConfig:
     executor: str = "process"
     scheduler: str | None = None
     kb_path: str | None = None
+    variant: str = "default"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scenes", tuple(str(s) for s in self.scenes))
@@ -271,6 +275,7 @@ class BenchmarkConfig:
             "executor": self.executor,
             "scheduler": self.scheduler,
             "kb_path": self.kb_path,
+            "variant": self.variant,
         }
 
 
@@ -374,6 +379,7 @@ def plan_episodes(
                             seed=seed,
                             placement=indices[trial % len(indices)],
                             kb_path=config.kb_path,
+                            variant=config.variant,
                         )
                     )
     return specs

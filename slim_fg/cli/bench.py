@@ -67,6 +67,13 @@ def register(subparsers: Any) -> None:
         help="Dask scheduler address (with --executor dask; default: a local cluster)",
     )
     parser.add_argument("--kb", default=None, help="knowledge base for every episode")
+    parser.add_argument(
+        "--variant",
+        default="default",
+        help="episode configuration: a comma list of default, noisy, confirmed, belief-0.9-0.1, "
+        "context-paper, no-resting, omega-paper, utility-paper, no-anchors, paper "
+        "(docs/search.md; default: ours)",
+    )
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     # For tests and dry runs: the episode / placements functions as "module:function".
     parser.add_argument("--episode-fn", default=None, help=argparse.SUPPRESS)
@@ -85,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         scene_placements,
     )
     from slim_fg.paths import default_scene_path
+    from slim_fg.search.variants import parse_variant
 
     scenes = tuple(args.scenes) if args.scenes else (str(default_scene_path()),)
     config = BenchmarkConfig(
@@ -97,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         executor=args.executor,
         scheduler=args.scheduler,
         kb_path=args.kb,
+        variant=",".join(parse_variant(args.variant)),
     )
     episode_fn = load_callable(args.episode_fn) if args.episode_fn else None
     placements = load_callable(args.placements_fn) if args.placements_fn else scene_placements

@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError
-from slim_fg.location_belief import ObjectSpec, RelationBeliefs
+from slim_fg.location_belief import MeasurementConfig, ObjectSpec, RelationBeliefs
 from slim_fg.relation_graph.build import Entity
 from slim_fg.relation_graph.marginals import (
     InstanceMarginals,
@@ -70,6 +70,8 @@ class EpisodeConfig:
     sensor_profile : the detector's error rates, a name of :data:`slim_fg.sim.profiles.PROFILES`
         (default ``'paper'``: P_TP 1, P_FP 0) or None for the scene file's own sensor block. The
         simulated detector and the belief's measurement model both take it.
+    fixed_measurement : for ablations only: the belief's measurement model regardless of the
+        sensor (None, the default: the profile's rates).
     record_beliefs : keep particle snapshots per step (for ``--gif``).
     world : map resolutions.
     agent : the agent's settings.
@@ -79,6 +81,7 @@ class EpisodeConfig:
     max_views: int = 80
     known_prior_variance_m2: float = KNOWN_PRIOR_VARIANCE_M2
     sensor_profile: str | None = "paper"
+    fixed_measurement: MeasurementConfig | None = None
     record_beliefs: bool = False
     world: WorldConfig = field(default_factory=WorldConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
@@ -112,7 +115,7 @@ class EpisodeLog:
 
     Per view pose k (lists of length ``views``): ``planning_times_s[k]`` the planning step's wall
     time [s], ``view_mass[k]`` the target belief mass the planner expected inside the chosen
-    pose's E. Per observation (length ``views + 1``): ``unobservable_mass`` the target belief
+    pose's E (None for a blind turn). Per observation (length ``views + 1``): ``unobservable_mass`` the target belief
     mass after the update that no reachable pose can see.
     """
 
@@ -133,7 +136,7 @@ class EpisodeLog:
     oracle_path_length_m: float | None = None
     planning_time_s: float = 0.0
     planning_times_s: list[float] = field(default_factory=list)
-    view_mass: list[float] = field(default_factory=list)
+    view_mass: list[float | None] = field(default_factory=list)
     unobservable_mass: list[float] = field(default_factory=list)
     sensor_profile: str = "paper"
     wall_time_s: float = 0.0
@@ -317,7 +320,11 @@ def run_search(
         marginals,
         spec,
         priors=priors,
-        config=cfg.agent.with_detector(profile.p_true_positive, profile.p_false_positive),
+        config=(
+            cfg.agent.with_detector(profile.p_true_positive, profile.p_false_positive)
+            if cfg.fixed_measurement is None
+            else replace(cfg.agent, filter=replace(cfg.agent.filter, measurement=cfg.fixed_measurement))
+        ),
         rng=rng_agent,
     )
     robot = scene.robot
@@ -326,7 +333,7 @@ def run_search(
     trajectory: list[list[float]] = [[float(v) for v in pose]]
     view_poses: list[list[float]] = []
     planning_times: list[float] = []
-    view_mass: list[float] = []
+    view_mass: list[float | None] = []
     unobservable: list[float] = []
     elapsed = 0.0
     path_m = 0.0
@@ -385,7 +392,7 @@ def run_search(
         T_view = T_next
         trajectory.append([float(v) for v in pose])
         view_poses.append([float(v) for v in pose])
-        view_mass.append(float(planned.expected_mass))
+        view_mass.append(float(planned.expected_mass) if np.isfinite(planned.expected_mass) else None)
         views += 1
 
     oracle_m = oracle_path_length(trial_scene, world, detector, target_obj) if oracle else None
@@ -433,12 +440,18 @@ def run_episode(
     *,
     oracle: bool = True,
     config: EpisodeConfig | None = None,
+    variant: str | None = None,
 ) -> dict[str, Any]:
     """One episode from files, as a JSON-ready dict (the benchmark harness calls this).
 
-    Returns the fields of ``slim-fg search --json`` (with the trajectory).
+    ``variant`` (a comma list of :data:`slim_fg.search.variants.ABLATIONS` tokens) is applied on
+    top of ``config``. Returns the fields of ``slim-fg search --json`` (with the trajectory).
     """
     cfg = config if config is not None else EpisodeConfig()
+    if variant is not None:
+        from slim_fg.search.variants import episode_config
+
+        cfg = episode_config(variant, cfg)
     scene, world = load_world(scene_path, cfg.world)
     target_obj = resolve_target(scene, target)
     spec = get_method(method)

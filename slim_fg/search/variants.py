@@ -1,0 +1,90 @@
+"""Named episode configurations: our defaults, the paper as printed, and one-change ablations.
+
+``slim-fg bench --variant V`` and ``slim-fg search --variant V`` take a comma list of the tokens
+below (applied left to right on top of :class:`~slim_fg.search.episode.EpisodeConfig`'s
+defaults), so a reader can see what the paper's algorithm does and what each of our changes adds.
+
+=====================  ========================================================================
+token                  what it switches (our default -> the paper / the old behaviour)
+=====================  ========================================================================
+``default``            nothing (our defaults: paper sensor profile, first-detection stop, ...)
+``noisy``              the detector (and the belief's measurement model): P_TP 0.9, P_FP 0.01
+``confirmed``          stop only when the belief confirms a detection (>= 0.5 within 0.5 m)
+``belief-0.9-0.1``     the belief assumes the old fixed 0.9 / 0.1 detector, whatever the sensor is
+``context-paper``      the context compounds at every update and is unbounded (Algorithm 1)
+``no-resting``         prior and re-drawn particles on the whole resting lattice, no view evidence
+``omega-paper``        omega_n = component weight, eq. 5 feasibility (no visible mass, no anchors)
+``utility-paper``      U = omega + alpha / arctan(sigma d) (eq. 6 / 7) instead of gain per second
+``no-anchors``         only the paper's candidates around the component means
+``paper``              all of the above but ``noisy``: the paper's algorithm as printed, with the
+                       paper's detector
+=====================  ========================================================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+from slim_fg.errors import SlimError
+from slim_fg.location_belief import ContextConfig, MeasurementConfig
+from slim_fg.search.agent import AgentConfig
+from slim_fg.search.episode import EpisodeConfig
+
+__all__ = ["ABLATIONS", "UnknownVariantError", "episode_config", "parse_variant"]
+
+
+class UnknownVariantError(SlimError, ValueError):
+    """A variant token that is not one of :data:`ABLATIONS`."""
+
+
+def _agent(change: Callable[[AgentConfig], AgentConfig]) -> Callable[[EpisodeConfig], EpisodeConfig]:
+    return lambda cfg: replace(cfg, agent=change(cfg.agent))
+
+
+def _planner(**fields: object) -> Callable[[EpisodeConfig], EpisodeConfig]:
+    return _agent(lambda a: replace(a, planner=replace(a.planner, **fields)))  # type: ignore[arg-type]
+
+
+def _filter(**fields: object) -> Callable[[EpisodeConfig], EpisodeConfig]:
+    return _agent(lambda a: replace(a, filter=replace(a.filter, **fields)))  # type: ignore[arg-type]
+
+
+ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
+    "default": lambda cfg: cfg,
+    "noisy": lambda cfg: replace(cfg, sensor_profile="noisy"),
+    "confirmed": _agent(lambda a: replace(a, stop_rule="confirmed")),
+    "belief-0.9-0.1": lambda cfg: replace(cfg, fixed_measurement=MeasurementConfig()),
+    "context-paper": _filter(context=ContextConfig.paper()),
+    "no-resting": _agent(lambda a: replace(a, resting=False)),
+    "omega-paper": _planner(omega="component-weight"),
+    "utility-paper": _agent(
+        lambda a: replace(a, planner=replace(a.planner, utility=replace(a.planner.utility, form="paper")))
+    ),
+    "no-anchors": _planner(particle_anchors=0),
+}
+ABLATIONS["paper"] = lambda cfg: _apply(
+    cfg, ("confirmed", "belief-0.9-0.1", "context-paper", "no-resting", "omega-paper", "utility-paper", "no-anchors")
+)
+
+
+def parse_variant(text: str) -> tuple[str, ...]:
+    """The tokens of a comma list, checked (``UnknownVariantError`` names the bad one)."""
+    tokens = tuple(t.strip().lower() for t in str(text).split(",") if t.strip()) or ("default",)
+    unknown = [t for t in tokens if t not in ABLATIONS]
+    if unknown:
+        raise UnknownVariantError(
+            f"unknown variant {unknown[0]!r}; choose a comma list of {', '.join(ABLATIONS)}"
+        )
+    return tokens
+
+
+def _apply(cfg: EpisodeConfig, tokens: tuple[str, ...]) -> EpisodeConfig:
+    for token in tokens:
+        cfg = ABLATIONS[token](cfg)
+    return cfg
+
+
+def episode_config(variant: str = "default", base: EpisodeConfig | None = None) -> EpisodeConfig:
+    """The episode settings of a variant (a comma list of :data:`ABLATIONS` tokens)."""
+    return _apply(base if base is not None else EpisodeConfig(), parse_variant(variant))
