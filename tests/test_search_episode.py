@@ -164,12 +164,14 @@ def test_one_true_detection_moves_the_mass_there(world, seed):
 
 
 def test_apartment_episode_finds_the_cup_with_the_bundled_kb():
-    """End to end on the bundled apartment and KB: IHS-Unknown, the benchmark's trial-0 seed."""
+    """End to end on the bundled apartment and KB: IHS-Unknown finds the cup on each of its three
+    placements (fixed seeds; the benchmark reports the rate over 30 trials)."""
     from slim_fg.paths import default_scene_path
     from slim_fg.search.episode import run_episode
 
-    result = run_episode(str(default_scene_path()), "cup", "ihs-unknown", seed=3057301335, placement=0)
-    assert result["success"] and result["termination"] == "found"
-    assert result["found_object"] == "cup"
-    assert result["views"] <= 10
+    for seed, placement in ((3, 0), (1, 1), (2, 2)):
+        result = run_episode(str(default_scene_path()), "cup", "ihs-unknown", seed=seed, placement=placement)
+        assert result["success"] and result["termination"] == "found", (seed, placement)
+        assert result["found_object"] == "cup"
+        assert result["views"] <= 10
     assert result["oracle_path_length_m"] <= result["path_length_m"] + 1e-9

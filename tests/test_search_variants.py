@@ -26,6 +26,9 @@ def test_default_is_ours_and_paper_switches_every_change_off():
     assert paper.agent.planner.omega == "component-weight"
     assert paper.agent.planner.utility.form == "paper"
     assert paper.agent.planner.particle_anchors == 0
+    assert paper.agent.filter.reinvigoration.resting_fraction == 0.1
+    assert paper.agent.filter.reinvigoration.resting_uniform_share == 0.2
+    assert paper.agent.localised_std_m == 0.0
 
 
 def test_each_ablation_changes_one_thing_and_tokens_compose():

@@ -145,7 +145,7 @@ def test_observable_mask_is_cached_per_class_and_read_only(small_world):
     assert small_world.observable_mask("small") is not first  # size class: every box occludes
     with pytest.raises(ValueError):
         first[0] = not first[0]
-    assert_array_equal(small_world.observable_points("cup"), small_world.free_points[first])
+    assert_array_equal(small_world.observable_points("cup"), small_world.resting_points("cup")[first])
 
 
 # --- sampling and snapping -------------------------------------------------------------------
@@ -158,7 +158,7 @@ def test_sample_observable_only_observable_points_with_the_top_share(apartment_w
     observable = world.observable_points("cup")
     distance, _ = cKDTree(observable).query(samples)
     assert np.all(distance == 0.0)
-    on_top = samples[:, 2] > world.floor_points[0, 2] + 1e-9  # the floor points share one height
+    on_top = samples[:, 2] > world.resting_points("cup")[0, 2] + 1e-9  # the floor points share one height
     sigma = np.sqrt(TOP_SHARE * (1 - TOP_SHARE) / n)
     assert abs(on_top.mean() - TOP_SHARE) < 4 * sigma
 
@@ -176,7 +176,7 @@ def test_sample_observable_falls_back_to_sample_free(small_world):
 def test_snap_to_observable_on_hand_points(cabinet_world):
     world = cabinet_world
     observable = world.observable_points("cup")
-    q = world.free_points[nearest_index(world, (1.5, 1.5, 0.05))]
+    q = world.resting_points("cup")[nearest_index(world, (1.5, 1.5, 0.05))]  # the cup centre, 5.5 cm up
     shelf_point = np.array([4.1, 4.0, 0.45])  # enclosed: snaps to the nearest lid or floor point
     points = np.array(
         [

@@ -141,9 +141,12 @@ class ContextConfig:
     max_ratio : bound on the context's likelihood ratio per update: the context factor that one
         update multiplies into the weights differs by at most this factor between any two
         particles of an object (log factor shifted so its maximum is 0, clipped below at
-        ``-log max_ratio``). Default 10: one negative view of the noisy detector
-        (P_FN / P_TN = 0.1) or one detection (>= 90) already matches or beats it, so repeated
-        evidence always wins over a relation prior. ``inf`` = unbounded (the paper).
+        ``-log max_ratio``). Default 4: one negative view of the noisy detector
+        (P_FN / P_TN = 0.1) or one detection (>= 90) already beats it, so repeated evidence
+        always wins over a relation prior. Chosen on apartment probe episodes (seeds 0-29,
+        not the benchmark's): IDS-Unknown success 0.90 / 0.80 / 0.90 (coffee machine / cup /
+        laptop) with 10, 1.00 / 0.90 / 0.97 with 4, 0.93 / 0.90 / 0.93 with 2 (more views).
+        ``inf`` = unbounded (the paper).
     n_representatives : C of the representative mode. Default 16.
     max_pairs_per_chunk : particle pairs per batch of the pairwise arrays (2^17 = 1 MiB per
         float array; the dense path of clustered batches works in sub-batches of 2^15 pairs so
@@ -158,7 +161,7 @@ class ContextConfig:
     pair_floor: float = 0.02
     mode: ContextMode = "full"
     compounding: bool = False
-    max_ratio: float = 10.0
+    max_ratio: float = 4.0
     n_representatives: int = 16
     max_pairs_per_chunk: int = 2**17
     predicates: PredicateConfig = field(default_factory=PredicateConfig)
@@ -202,16 +205,33 @@ class ReinvigorationConfig:
     fraction : share of M re-drawn from rooms, neighbours and free space. Default 0.1.
     uniform_share : share of those drawn uniformly in free space. Default 0.2 (2 % of M).
     detection_fraction : share of M drawn around the class's detections. Default 0.1.
+    resting_uniform_share : ``uniform_share`` for the objects the filter is given resting
+        surfaces for (the search target). Default 1.0, a deliberate deviation: the target's
+        re-drawn particles come uniformly from the observable resting points that no view has
+        ruled out and the (bounded) context then weights them, which samples the context prior
+        without bias. Relational draws concentrate on a landmark's few square metres and enter
+        with the whole context on top, so a wrong relation (laptop In living room 1.0) kept
+        the belief there after every view had ruled the room out. 0.2 = the paper's mix.
+    resting_fraction : ``fraction`` for those objects. Default 0.5: the views' evidence map
+        (:mod:`slim_fg.search.resting`) holds what was seen, so fresh draws weighted by it are
+        draws from the posterior, and 50 of 100 particles a view keep the belief spread over
+        all the area not yet seen (with 0.1 the resampled survivors clump and whole rooms lose
+        their last particle; apartment probe, 10 trials x 3 targets: UDS success 0.70 / 0.80 /
+        0.60 -> 1.00 / 0.90 / 0.70, 0.8 was no better).
     """
 
     fraction: float = 0.1
     uniform_share: float = 0.2
     detection_fraction: float = 0.1
+    resting_uniform_share: float = 1.0
+    resting_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         _check_number("ReinvigorationConfig", "fraction", self.fraction, 0.0, 1.0)
         _check_number("ReinvigorationConfig", "uniform_share", self.uniform_share, 0.0, 1.0)
         _check_number("ReinvigorationConfig", "detection_fraction", self.detection_fraction, 0.0, 1.0)
+        _check_number("ReinvigorationConfig", "resting_uniform_share", self.resting_uniform_share, 0.0, 1.0)
+        _check_number("ReinvigorationConfig", "resting_fraction", self.resting_fraction, 0.0, 1.0 - self.detection_fraction)
         if self.fraction + self.detection_fraction > 1.0:
             raise ValueError(
                 "ReinvigorationConfig.fraction + detection_fraction must be <= 1, got "

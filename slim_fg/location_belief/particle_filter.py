@@ -500,6 +500,11 @@ def filter_step(
         x = predict_positions(b.positions[idx], prediction_sigma(b.spec, config.prediction), rng=g)
         resting = environment.resting.get(name)
         if resting is not None:
+            # The step keeps an object on the resting lattice, its hypothesis space (else it
+            # drifts off a table edge into the air or into a cabinet's footprint, where no view
+            # sees it and no evidence is).
+            snapped, on_surface = resting.snap(x)
+            x[on_surface] = snapped[on_surface]
             # A survivor's weight holds the earlier views' evidence at its old position; the
             # prediction step moves it, so it takes the change of that evidence with it (a
             # particle that drifts into a region the views emptied is emptied too).
@@ -509,7 +514,9 @@ def filter_step(
                 fresh_evidence[row] = np.where(np.isfinite(before), after - before, after)
         det = detections.get(b.class_name, np.empty((0, 3)))
         n_det = round(rcfg.detection_fraction * m) if det.shape[0] else 0
-        fresh = _fresh_particles(name, n_re - n_uniform, n_uniform, n_det, det, g)
+        n_fresh = n_re if resting is None else round(rcfg.resting_fraction * m)
+        n_unif = n_uniform if resting is None else round(rcfg.resting_uniform_share * n_fresh)
+        fresh = _fresh_particles(name, n_fresh - n_unif, n_unif, n_det, det, g)
         if fresh.shape[0]:
             slots = g.permutation(m)[: fresh.shape[0]]  # random distinct slots
             x[slots] = fresh
@@ -542,7 +549,8 @@ def filter_step(
             b, g = beliefs[name], rngs[name]
             det = detections.get(b.class_name, np.empty((0, 3)))
             n_det = round(share_det * m) if det.shape[0] else 0
-            n_unif = round(rcfg.uniform_share * (m - n_det))
+            share = rcfg.uniform_share if name not in environment.resting else rcfg.resting_uniform_share
+            n_unif = round(share * (m - n_det))
             fresh = _fresh_particles(name, m - n_det - n_unif, n_unif, n_det, det, g)
             predicted[row, : fresh.shape[0]] = fresh[:m]
             fresh_evidence[row] = 0.0

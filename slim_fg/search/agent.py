@@ -89,6 +89,10 @@ class AgentConfig:
         where no view has looked is not a reason to stop).
     min_coverage_mass : the coverage fallback's pose must see at least this share of the target
         mass (a view of nothing is no view).
+    localised_std_m : with the visible-mass planner, a landmark enters U_HS only while its
+        belief's largest standard deviation exceeds this [m]: once a view has localised it,
+        its mass in E stays 1 wherever it is seen again and would pull every later view back
+        to it (IHS-Unknown needed more views than IDS-Unknown on every apartment target).
     resting : the target's prior and every re-drawn particle lie on observable resting
         surfaces and carry the earlier views' evidence (:mod:`slim_fg.search.resting`); False:
         the resting lattice of the whole map, no evidence for re-drawn particles.
@@ -108,6 +112,7 @@ class AgentConfig:
     converged_std_m: float = 0.15
     converged_patience: int = 4
     min_coverage_mass: float = 0.02
+    localised_std_m: float = 0.5
     resting: bool = True
 
     def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
@@ -317,6 +322,10 @@ class SearchAgent:
     def target_belief(self) -> ObjectParticles:
         return self.beliefs[self.target.name]
 
+    def _spread(self, name: str) -> float:
+        """Largest standard deviation [m] of one object's belief."""
+        return float(np.sqrt(max(np.max(np.linalg.eigvalsh(self.beliefs[name].covariance())), 0.0)))
+
     def unobservable_mass(self) -> float:
         """Target belief mass that no reachable camera pose can see (see ``SearchWorld``)."""
         belief = self.target_belief
@@ -428,6 +437,9 @@ class SearchAgent:
                 n: c for n, c in self.cooccurrence().items() if c > self.config.cooccurrence_threshold
             }
             if by_mass:
+                # A landmark the belief has localised adds nothing to look for: only those whose
+                # belief still spreads wider than localised_std_m enter U_HS.
+                cooccur = {n: c for n, c in cooccur.items() if self._spread(n) > self.config.localised_std_m}
                 landmark_clouds = {
                     n: ParticleCloud(self.beliefs[n].positions, self.beliefs[n].weights) for n in cooccur
                 }

@@ -7,8 +7,10 @@ model. Output: an :class:`ObservableResting`, the
 drawn on observable resting points (floor and furniture tops that some reachable pose sees) and
 carry the log-likelihood of every earlier view, kept per lattice point.
 
-The evidence map: after a view without a detection of the target class, each lattice point in the
-view's E adds ``log(P_FN / P_TN)`` (``-inf`` for the paper's perfect detector, P_FN = 0); a view
+The evidence map: after a view without a detection of the target class, each lattice point (at
+the class's centre height) in the view's E adds ``log(max(P_FN / P_TN, CELL_MISS))``: the point
+stands for its 0.2 m cell, part of which may lie outside E, so even the paper's perfect detector
+(P_FN = 0) leaves a seen cell :data:`CELL_MISS` of its weight; a view
 with a target detection leaves the map as it is (its positive evidence lives in the surviving
 particles). A point is looked up at its nearest lattice point within
 :data:`EVIDENCE_RADIUS_M` (farther points: 0, no evidence).
@@ -25,6 +27,11 @@ from slim_fg.observation import Observation
 from slim_fg.search.world import SearchWorld
 
 __all__ = ["EVIDENCE_RADIUS_M", "ObservableResting"]
+
+#: A lattice point stands for its cell (0.2 m x 0.2 m of surface); a view whose E holds the
+#: point may still miss an object at the cell's edge (E's boundary crosses the cell), so one
+#: negative view leaves a cell at least this share of its weight, whatever the detector's P_FN.
+CELL_MISS = 0.1
 
 #: A particle takes the evidence of its nearest lattice point within this distance [m] (the
 #: lattice step is 0.2 m, so every resting point has one within 0.15 m).
@@ -44,12 +51,11 @@ class ObservableResting:
     def __init__(self, world: SearchWorld, class_name: str, measurement: MeasurementConfig) -> None:
         self.world = world
         self.class_name = class_name
-        self.points = world.free_points  # (F, 3) the whole lattice
+        self.points = world.resting_points(class_name)  # (F, 3) the lattice at centre height
         self.observable = world.observable_mask(class_name)  # (F,)
         self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
-        with np.errstate(divide="ignore"):
-            ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
-            self.negative_log_ratio = float(np.log(ratio))
+        ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
+        self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
         self._tree = cKDTree(self.points) if self.points.shape[0] else None
 
     def add_view(self, observation: Observation) -> None:
@@ -63,18 +69,15 @@ class ObservableResting:
         self.log_map[candidates[inside]] += self.negative_log_ratio
 
     def cleared_share(self) -> float:
-        """Share of the observable resting points that the views have ruled out (P_FN = 0)."""
+        """Share of the observable resting points that at least one view has seen."""
         n = int(self.observable.sum())
-        return float(np.sum(self.observable & ~np.isfinite(self.log_map)) / n) if n else 0.0
+        return float(np.sum(self.observable & (self.log_map < 0.0)) / n) if n else 0.0
 
     # --- RestingSurfaces ----------------------------------------------------------------------
     def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-        """``n`` observable resting points not ruled out by a view (all observable if none is left)."""
-        open_points = self.observable & np.isfinite(self.log_map)
-        if not open_points.any():
-            return self.world.sample_observable(self.class_name, n, rng)
-        index = np.flatnonzero(open_points)
-        return self.points[index[rng.integers(0, index.size, size=n)]].copy()
+        """``n`` observable resting points, uniform over them (like the prior; the evidence map
+        then weights them)."""
+        return self.world.sample_observable(self.class_name, n, rng)
 
     def snap(self, points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """The nearest observable resting point of each point (within 0.6 m), see ``snap_to_observable``."""

@@ -16,6 +16,9 @@ token                  what it switches (our default -> the paper / the old beha
 ``omega-paper``        omega_n = component weight, eq. 5 feasibility (no visible mass, no anchors)
 ``utility-paper``      U = omega + alpha / arctan(sigma d) (eq. 6 / 7) instead of gain per second
 ``no-anchors``         only the paper's candidates around the component means
+``reinvigoration-paper``  the target re-draws 10 % of its particles a view, 80 % of them from
+                       rooms and related objects (the paper's mix) instead of 50 %, uniform
+``hybrid-localised``   U_HS also counts landmarks the belief has already localised
 ``paper``              all of the above but ``noisy``: the paper's algorithm as printed, with the
                        paper's detector
 =====================  ========================================================================
@@ -50,6 +53,12 @@ def _filter(**fields: object) -> Callable[[EpisodeConfig], EpisodeConfig]:
     return _agent(lambda a: replace(a, filter=replace(a.filter, **fields)))  # type: ignore[arg-type]
 
 
+def _filter_reinvigoration(**fields: float) -> Callable[[EpisodeConfig], EpisodeConfig]:
+    return _agent(
+        lambda a: replace(a, filter=replace(a.filter, reinvigoration=replace(a.filter.reinvigoration, **fields)))
+    )
+
+
 ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
     "default": lambda cfg: cfg,
     "noisy": lambda cfg: replace(cfg, sensor_profile="noisy"),
@@ -62,9 +71,22 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
         lambda a: replace(a, planner=replace(a.planner, utility=replace(a.planner.utility, form="paper")))
     ),
     "no-anchors": _planner(particle_anchors=0),
+    "reinvigoration-paper": _filter_reinvigoration(resting_fraction=0.1, resting_uniform_share=0.2),
+    "hybrid-localised": _agent(lambda a: replace(a, localised_std_m=0.0)),
 }
 ABLATIONS["paper"] = lambda cfg: _apply(
-    cfg, ("confirmed", "belief-0.9-0.1", "context-paper", "no-resting", "omega-paper", "utility-paper", "no-anchors")
+    cfg,
+    (
+        "confirmed",
+        "belief-0.9-0.1",
+        "context-paper",
+        "no-resting",
+        "reinvigoration-paper",
+        "omega-paper",
+        "utility-paper",
+        "no-anchors",
+        "hybrid-localised",
+    ),
 )
 
 

@@ -105,7 +105,8 @@ class SearchWorld:
         self.free_points = np.vstack([self.floor_points, self.top_points])
         # Observability caches, keyed by (canonical class or None, size class).
         self._observable: dict[tuple[str | None, str], NDArray[np.bool_]] = {}
-        self._observable_trees: dict[tuple[str | None, str], Any] = {}
+        self._observable_trees: dict[tuple[str | None, ...], Any] = {}
+        self._class_points: dict[tuple[str | None, str], NDArray[np.float64]] = {}
 
     def _resting_points(self, step: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Where an object may rest: the floor and the tops of furniture, on an even lattice.
@@ -163,6 +164,29 @@ class SearchWorld:
         return out
 
     # --- observable resting points ------------------------------------------------------------
+    def resting_points(self, class_name: str) -> NDArray[np.float64]:
+        """(F, 3) the resting lattice [m] at the centre height of an object of ``class_name``.
+
+        :attr:`free_points` with each point's height moved from :data:`RESTING_HEIGHT_M` to half
+        the class's typical height above its surface (a coffee machine's centre stands 0.2 m
+        above the counter, a laptop's 1.5 cm), so that E and the detector judge the same point.
+        A size-class name keeps :data:`RESTING_HEIGHT_M`. Cached, read-only.
+        """
+        key = self.region.resolve(class_name)
+        points = self._class_points.get(key)
+        if points is None:
+            canonical = key[0]
+            half = (
+                0.5 * float(self.region.vocabulary.get(canonical).size_m[2])
+                if canonical is not None
+                else RESTING_HEIGHT_M
+            )
+            points = self.free_points.copy()
+            points[:, 2] += half - RESTING_HEIGHT_M
+            points.setflags(write=False)
+            self._class_points[key] = points
+        return points
+
     @cached_property
     def observer_positions(self) -> NDArray[np.float64]:
         """(N, 2) robot positions [m] that judge observability: a lattice of
@@ -182,12 +206,6 @@ class SearchWorld:
         from scipy.spatial import cKDTree
 
         return cKDTree(self.observer_positions)
-
-    @cached_property
-    def _resting_tree(self) -> Any:
-        from scipy.spatial import cKDTree
-
-        return cKDTree(self.free_points)
 
     def observer_poses(
         self, observer_xy: NDArray[np.float64], points: NDArray[np.float64]
@@ -245,7 +263,7 @@ class SearchWorld:
         return mask
 
     def _compute_observable(self, class_name: str) -> NDArray[np.bool_]:
-        points, positions = self.free_points, self.observer_positions
+        points, positions = self.resting_points(class_name), self.observer_positions
         n_points, n_positions = points.shape[0], positions.shape[0]
         seen = np.zeros(n_points, dtype=bool)
         if n_points == 0 or n_positions == 0:
@@ -282,7 +300,7 @@ class SearchWorld:
     ) -> NDArray[np.bool_]:
         """(s,) whether resting point ``point_index[i]`` is in E of the observer pose at
         ``position_index[i]``: cheap range and tilt prefilter, then contains_pairs (exact)."""
-        pts = self.free_points[point_index]
+        pts = self.resting_points(class_name)[point_index]
         xy = self.observer_positions[position_index]
         sensor = self.scene.sensor
         horizontal = np.hypot(pts[:, 0] - xy[:, 0], pts[:, 1] - xy[:, 1])
@@ -305,7 +323,7 @@ class SearchWorld:
 
     def observable_points(self, class_name: str) -> NDArray[np.float64]:
         """(Q, 3) the resting points [m] some reachable view can see (:meth:`observable_mask`)."""
-        return self.free_points[self.observable_mask(class_name)]
+        return self.resting_points(class_name)[self.observable_mask(class_name)]
 
     def sample_observable(
         self, class_name: str, n: int, rng: np.random.Generator
@@ -317,9 +335,10 @@ class SearchWorld:
         :meth:`sample_free` if no resting point is observable.
         """
         mask = self.observable_mask(class_name)
+        points = self.resting_points(class_name)
         n_floor = self.floor_points.shape[0]
-        floor = self.floor_points[mask[:n_floor]]
-        top = self.top_points[mask[n_floor:]]
+        floor = points[:n_floor][mask[:n_floor]]
+        top = points[n_floor:][mask[n_floor:]]
         if floor.shape[0] == 0 and top.shape[0] == 0:
             return self.sample_free(n, rng)
         if floor.shape[0] == 0 or top.shape[0] == 0:
@@ -407,7 +426,13 @@ class SearchWorld:
         mask = self.observable_mask(class_name)
         if self.free_points.shape[0] == 0:
             return float(w.sum())
-        distance, nearest = self._resting_tree.query(pts, k=1)
+        key = ("resting", *self.region.resolve(class_name))
+        tree = self._observable_trees.get(key)
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self._observable_trees[key] = cKDTree(self.resting_points(class_name))
+        distance, nearest = tree.query(pts, k=1)
         seen = (distance <= PARTICLE_TO_LATTICE_M) & mask[nearest]
         return float(w[~seen].sum())
 

@@ -1,0 +1,64 @@
+"""The target's observable resting points and the views' evidence map (slim_fg.search.resting)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slim_fg.location_belief import MeasurementConfig
+from slim_fg.observation import Detection, Observation
+from slim_fg.search.resting import CELL_MISS, ObservableResting
+from slim_fg.search.world import SearchWorld
+
+
+@pytest.fixture(scope="module")
+def world() -> SearchWorld:
+    from slim_fg.scene.scene_file import load_scene
+
+    return SearchWorld(load_scene("tests/data/scenes/small.yaml"))
+
+
+def _half_plane(limit: float):  # type: ignore[no-untyped-def]
+    def in_region(points: np.ndarray, class_name: str) -> np.ndarray:
+        return points[:, 0] < limit
+
+    return in_region
+
+
+def test_a_negative_view_marks_what_it_saw(world: SearchWorld) -> None:
+    resting = ObservableResting(world, "cup", MeasurementConfig.for_detector(0.9, 0.01))
+    resting.add_view(Observation(np.eye(4), (), _half_plane(1.0)))
+    seen = (resting.points[:, 0] < 1.0) & resting.observable
+    ratio = np.log(0.1 / 0.99)
+    assert np.allclose(resting.log_map[seen], ratio)
+    assert np.all(resting.log_map[~seen] == 0.0)
+    # a second view of the same place adds again; a view with a cup detection adds nothing
+    resting.add_view(Observation(np.eye(4), (), _half_plane(1.0)))
+    resting.add_view(Observation(np.eye(4), (Detection("cup", np.zeros(3)),), _half_plane(5.0)))
+    assert np.allclose(resting.log_map[seen], 2 * ratio)
+    assert np.all(resting.log_map[~seen] == 0.0)
+    # a particle takes the value of its nearest lattice point within 0.3 m, else 0
+    inside = resting.points[np.flatnonzero(seen)[0]]
+    assert resting.log_evidence(np.array([inside + np.array([0.05, 0.0, 0.0]), [50.0, 50.0, 0.0]])).tolist() == [
+        pytest.approx(2 * ratio),
+        0.0,
+    ]
+
+
+def test_the_perfect_detector_still_leaves_a_seen_cell_its_cell_miss_share(world: SearchWorld) -> None:
+    resting = ObservableResting(world, "cup", MeasurementConfig.for_detector(1.0, 0.0))
+    resting.add_view(Observation(np.eye(4), (), _half_plane(1.0)))
+    seen = (resting.points[:, 0] < 1.0) & resting.observable
+    assert np.allclose(resting.log_map[seen], np.log(CELL_MISS))
+    assert 0.0 < resting.cleared_share() < 1.0
+
+
+def test_samples_and_snaps_are_observable_points_at_the_cup_centre_height(world: SearchWorld) -> None:
+    resting = ObservableResting(world, "cup", MeasurementConfig())
+    observable = world.observable_points("cup")
+    drawn = resting.sample(500, np.random.default_rng(0))
+    assert np.all(np.min(np.linalg.norm(drawn[:, None] - observable[None], axis=2), axis=1) == 0.0)
+    floor_height = world.resting_points("cup")[0, 2]
+    assert floor_height == pytest.approx(world.scene.bounds_min[2] + 0.11 / 2)  # cup 11 cm tall
+    snapped, ok = resting.snap(drawn + np.array([0.04, -0.03, 0.02]))
+    assert ok.all() and np.allclose(snapped, drawn)
