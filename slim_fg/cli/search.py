@@ -52,6 +52,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--plot", default=None, help="write the search path on the map (PNG)")
     parser.add_argument("--gif", default=None, help="write an animation of the beliefs (GIF)")
     parser.add_argument("--oracle", action="store_true", help="also compute the oracle path length")
+    parser.add_argument(
+        "--variant",
+        default="default",
+        help="episode configuration, a comma list as for 'slim-fg bench --variant' (e.g. paper, "
+        "noisy; default: ours)",
+    )
     parser.set_defaults(func=_cmd_search)
 
 
@@ -67,6 +73,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
         run_search,
     )
     from slim_fg.search.methods import get_method
+    from slim_fg.search.variants import episode_config
 
     if args.placement < 0:
         raise SlimError(f"--placement must be >= 0, got {args.placement}")
@@ -74,7 +81,9 @@ def _cmd_search(args: argparse.Namespace) -> int:
         raise SlimError(f"--max-time must be > 0, got {args.max_time}")
     method = get_method(args.method)
     scene_path = args.scene if args.scene is not None else str(default_scene_path())
-    config = EpisodeConfig(max_time_s=args.max_time, record_beliefs=args.gif is not None)
+    config = episode_config(
+        args.variant, EpisodeConfig(max_time_s=args.max_time, record_beliefs=args.gif is not None)
+    )
     scene, world = load_world(scene_path, config.world)
     target = resolve_target(scene, args.target)
     if args.placement >= len(target.placements):
