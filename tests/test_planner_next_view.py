@@ -179,3 +179,23 @@ def test_planner_config_from_sensor_config() -> None:
     cfg = PlannerConfig.from_sensor_config(sensor, "large", view=ViewConfig(radius_m=2.0))
     assert cfg.view.camera_height_m == 1.1 and cfg.view.radius_m == 2.0
     assert cfg.sensor.max_range_m == 5.0 and cfg.sensor.vfov_rad == 0.8
+
+
+def test_landmark_mass_term_uses_the_cloud_class_and_cooccurrence() -> None:
+    from slim_fg.view_planning.next_view import ParticleCloud, _landmark_mass_terms
+
+    calls = []
+
+    def many(T, points, class_name):  # type: ignore[no-untyped-def]
+        calls.append(class_name)
+        return np.array([[True, False], [True, True]])  # pose 0 sees particle 0, pose 1 both
+
+    clouds = {
+        "table": ParticleCloud(np.zeros((2, 3)), np.array([0.25, 0.75]), "cup"),
+        "sofa": ParticleCloud(np.zeros((2, 3)), np.array([0.5, 0.5])),
+        "bed": ParticleCloud(np.zeros((2, 3)), np.array([0.5, 0.5])),
+    }
+    score, visible = _landmark_mass_terms(np.zeros((2, 4, 4)), clouds, {"table": 0.8, "sofa": 0.5, "bed": 0.0}, many)
+    assert calls == ["cup", "sofa"]  # the table's points in the cup's E; bed (CoOccur 0) skipped
+    np.testing.assert_allclose(score, [1.0, 1.0])
+    np.testing.assert_allclose(visible, [[0.8 * 0.25, 0.5 * 0.5], [0.8, 0.5]])

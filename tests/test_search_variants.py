@@ -29,6 +29,7 @@ def test_default_is_ours_and_paper_switches_every_change_off():
     assert paper.agent.filter.reinvigoration.resting_fraction == 0.1
     assert paper.agent.filter.reinvigoration.resting_uniform_share == 0.2
     assert paper.agent.localised_std_m == 0.0
+    assert not paper.agent.hybrid_on_top
 
 
 def test_each_ablation_changes_one_thing_and_tokens_compose():

@@ -72,7 +72,7 @@ def register(subparsers: Any) -> None:
         default="default",
         help="episode configuration: a comma list of default, noisy, confirmed, belief-0.9-0.1, "
         "context-paper, no-resting, reinvigoration-paper, omega-paper, utility-paper, no-anchors, "
-        "hybrid-localised, paper "
+        "hybrid-localised, hybrid-centre, paper "
         "(docs/search.md; default: ours)",
     )
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")

@@ -93,6 +93,8 @@ class AgentConfig:
         belief's largest standard deviation exceeds this [m]: once a view has localised it,
         its mass in E stays 1 wherever it is seen again and would pull every later view back
         to it (IHS-Unknown needed more views than IDS-Unknown on every apartment target).
+    hybrid_on_top : with the visible-mass planner, U_HS tests landmark j's particles lifted to
+        where the target would stand on it, in the target's E (see ``_landmark_cloud``).
     resting : the target's prior and every re-drawn particle lie on observable resting
         surfaces and carry the earlier views' evidence (:mod:`slim_fg.search.resting`); False:
         the resting lattice of the whole map, no evidence for re-drawn particles.
@@ -113,6 +115,7 @@ class AgentConfig:
     converged_patience: int = 4
     min_coverage_mass: float = 0.02
     localised_std_m: float = 0.5
+    hybrid_on_top: bool = True
     resting: bool = True
 
     def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
@@ -322,6 +325,21 @@ class SearchAgent:
     def target_belief(self) -> ObjectParticles:
         return self.beliefs[self.target.name]
 
+    def _landmark_cloud(self, name: str) -> ParticleCloud:
+        """A landmark's belief as U_HS looks at it.
+
+        With ``hybrid_on_top`` (default): each particle lifted to where the target would stand
+        on that landmark (centre + half the landmark's and half the target's height) and tested
+        with the target's region E, so the term rewards a view close enough to see a target on
+        the related landmark; else the landmark's centres in its own class's E (5 m for
+        furniture), which rewarded far views that see no small target.
+        """
+        belief = self.beliefs[name]
+        if not self.config.hybrid_on_top:
+            return ParticleCloud(belief.positions, belief.weights)
+        lift = 0.5 * (float(belief.spec.size_m[2]) + float(self.target.size_m[2]))
+        return ParticleCloud(belief.positions + np.array([0.0, 0.0, lift]), belief.weights, self.target.class_name)
+
     def _spread(self, name: str) -> float:
         """Largest standard deviation [m] of one object's belief."""
         return float(np.sqrt(max(np.max(np.linalg.eigvalsh(self.beliefs[name].covariance())), 0.0)))
@@ -440,9 +458,7 @@ class SearchAgent:
                 # A landmark the belief has localised adds nothing to look for: only those whose
                 # belief still spreads wider than localised_std_m enter U_HS.
                 cooccur = {n: c for n, c in cooccur.items() if self._spread(n) > self.config.localised_std_m}
-                landmark_clouds = {
-                    n: ParticleCloud(self.beliefs[n].positions, self.beliefs[n].weights) for n in cooccur
-                }
+                landmark_clouds = {n: self._landmark_cloud(n) for n in cooccur}
             else:
                 landmark_gmms = {n: self.gmm(n) for n in cooccur}
         distances = self.world.navigation.distances_from(robot)

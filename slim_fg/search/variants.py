@@ -19,6 +19,8 @@ token                  what it switches (our default -> the paper / the old beha
 ``reinvigoration-paper``  the target re-draws 10 % of its particles a view, 80 % of them from
                        rooms and related objects (the paper's mix) instead of 50 %, uniform
 ``hybrid-localised``   U_HS also counts landmarks the belief has already localised
+``hybrid-centre``      U_HS tests landmark centres in the landmark's own E (5 m for furniture)
+                       instead of the target's place on them in the target's E
 ``paper``              all of the above but ``noisy``: the paper's algorithm as printed, with the
                        paper's detector
 =====================  ========================================================================
@@ -73,6 +75,7 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
     "no-anchors": _planner(particle_anchors=0),
     "reinvigoration-paper": _filter_reinvigoration(resting_fraction=0.1, resting_uniform_share=0.2),
     "hybrid-localised": _agent(lambda a: replace(a, localised_std_m=0.0)),
+    "hybrid-centre": _agent(lambda a: replace(a, hybrid_on_top=False)),
 }
 ABLATIONS["paper"] = lambda cfg: _apply(
     cfg,
@@ -86,6 +89,7 @@ ABLATIONS["paper"] = lambda cfg: _apply(
         "utility-paper",
         "no-anchors",
         "hybrid-localised",
+        "hybrid-centre",
     ),
 )
 

@@ -326,29 +326,15 @@ class EffectiveRegion:
         T = _check_pose(T_world_camera)
         pts = _check_points(points)
         canonical, size_class = self.resolve(class_name)
-        max_range = self.sensor.range_for(size_class)
-        origin = T[:3, 3]
-        delta = pts - origin
-        squared = np.einsum("ij,ij->i", delta, delta)
-        min_range = self.sensor.min_range_m
-        # Cheap filters first, each on the survivors of the previous one.
-        index = np.flatnonzero((squared >= min_range * min_range) & (squared <= max_range**2))
-        sub = pts[index]
-        index = index[np.all((sub >= self._bounds_min) & (sub <= self._bounds_max), axis=1)]
-        rays = delta[index]
-        in_view = self.camera.in_frustum_camera(rays @ T[:3, :3])
-        index, rays = index[in_view], rays[in_view]
         inside = np.zeros(pts.shape[0], dtype=bool)
+        index = np.flatnonzero(np.all((pts >= self._bounds_min) & (pts <= self._bounds_max), axis=1))
         if index.size == 0:
             return inside
-        # Occlusion: any static surface on the segment camera -> (point - margin)?
-        distance = np.sqrt(squared[index])
-        reach = distance - self.visibility_margin_m
-        test = reach > 0.0
-        segments = rays[test] * (reach[test] / distance[test])[:, None]
-        blocked = self.geometry.raycaster_without(canonical).any_hit(origin, segments)
-        inside[index] = True
-        inside[index[test][blocked]] = False
+        origin = T[None, :3, 3]
+        inside[index] = self._pairs_in_region(
+            origin, T[None, :3, :3], np.zeros(index.size, dtype=np.int64), pts[index] - origin,
+            canonical, size_class,
+        )
         return inside
 
     # --- batched forms ------------------------------------------------------------------------
@@ -499,8 +485,7 @@ class EffectiveRegion:
 
         Returns
         -------
-        (s,) bool. The arithmetic repeats :meth:`contains` step for step, so both agree bit for
-        bit (einsum over rows for the squared distance, the rotation applied as ``delta @ R``).
+        (s,) bool; :meth:`contains` is this with one pose, so all forms agree exactly.
         """
         squared = np.einsum("ij,ij->i", delta, delta)
         min_range = self.sensor.min_range_m

@@ -74,10 +74,15 @@ RegionManyFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray
 
 @dataclass(frozen=True)
 class ParticleCloud:
-    """A weighted particle belief as the planner sees it: (M, 3) positions [m], (M,) weights."""
+    """A weighted particle belief as the planner sees it: (M, 3) positions [m], (M,) weights.
+
+    ``class_name`` is the class whose region E tests the points (None: the name the cloud is
+    keyed by, e.g. a landmark's own class).
+    """
 
     positions: NDArray[np.float64]
     weights: NDArray[np.float64]
+    class_name: str | None = None
 
 
 class NoFeasibleViewError(RuntimeError):
@@ -289,7 +294,7 @@ def _landmark_mass_terms(
     values = np.zeros((T_world_camera.shape[0], len(names)))
     for j, name in enumerate(names):  # a loop over co-occurring landmarks (few)
         cloud = landmark_particles[name]
-        seen = np.asarray(region_many(T_world_camera, cloud.positions, name), dtype=bool)
+        seen = np.asarray(region_many(T_world_camera, cloud.positions, cloud.class_name or name), dtype=bool)
         values[:, j] = float(cooccurrence[name]) * (seen @ np.asarray(cloud.weights, dtype=np.float64))
     return np.ones(len(names)), values
 
