@@ -308,7 +308,7 @@ class SearchAgent:
             confirmed = detections[0] if detections else None
         else:
             confirmed = self._confirmed_detection(observation)
-        spread = float(np.sqrt(np.max(np.linalg.eigvalsh(self.target_belief.covariance()))))
+        spread = self._spread(self.target.name)
         if confirmed is None and spread < self.config.converged_std_m and self._mean_was_viewed():
             self._quiet_converged_views += 1
         else:
@@ -342,7 +342,7 @@ class SearchAgent:
 
     def _spread(self, name: str) -> float:
         """Largest standard deviation [m] of one object's belief."""
-        return float(np.sqrt(max(np.max(np.linalg.eigvalsh(self.beliefs[name].covariance())), 0.0)))
+        return float(np.sqrt(np.max(np.linalg.eigvalsh(self.beliefs[name].covariance()))))
 
     def unobservable_mass(self) -> float:
         """Target belief mass that no reachable camera pose can see (see ``SearchWorld``)."""

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from slim_fg.location_belief import MeasurementConfig
 from slim_fg.observation import Observation
@@ -56,7 +55,6 @@ class ObservableResting:
         self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
         ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
         self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
-        self._tree = cKDTree(self.points) if self.points.shape[0] else None
 
     def add_view(self, observation: Observation) -> None:
         """Fold one view into the evidence map (only views without a target detection count)."""
@@ -86,7 +84,7 @@ class ObservableResting:
     def log_evidence(self, points: NDArray[np.float64]) -> NDArray[np.float64]:
         """(n,) the evidence map at the nearest lattice point within :data:`EVIDENCE_RADIUS_M`."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        if self._tree is None or pts.shape[0] == 0:
+        if self.points.shape[0] == 0 or pts.shape[0] == 0:
             return np.zeros(pts.shape[0])
-        distance, index = self._tree.query(pts, k=1)
+        distance, index = self.world.nearest_resting(self.class_name, pts)
         return np.where(distance <= EVIDENCE_RADIUS_M, self.log_map[index], 0.0)

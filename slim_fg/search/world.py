@@ -388,6 +388,20 @@ class SearchWorld:
         snapped[ok] = observable[nearest[ok]]
         return snapped, ok
 
+    def nearest_resting(
+        self, class_name: str, points: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Distance [m] (n,) and index (n,) of each point's nearest :meth:`resting_points` point
+        (3-D; one cKDTree per class, built once)."""
+        key = ("resting", *self.region.resolve(class_name))
+        tree = self._observable_trees.get(key)
+        if tree is None:
+            from scipy.spatial import cKDTree
+
+            tree = self._observable_trees[key] = cKDTree(self.resting_points(class_name))
+        distance, nearest = tree.query(np.asarray(points, dtype=np.float64).reshape(-1, 3), k=1)
+        return np.asarray(distance, dtype=np.float64), np.asarray(nearest, dtype=np.intp)
+
     def unobservable_mass(
         self, class_name: str, positions: NDArray[np.float64], weights: NDArray[np.float64]
     ) -> float:
@@ -426,13 +440,7 @@ class SearchWorld:
         mask = self.observable_mask(class_name)
         if self.free_points.shape[0] == 0:
             return float(w.sum())
-        key = ("resting", *self.region.resolve(class_name))
-        tree = self._observable_trees.get(key)
-        if tree is None:
-            from scipy.spatial import cKDTree
-
-            tree = self._observable_trees[key] = cKDTree(self.resting_points(class_name))
-        distance, nearest = tree.query(pts, k=1)
+        distance, nearest = self.nearest_resting(class_name, pts)
         seen = (distance <= PARTICLE_TO_LATTICE_M) & mask[nearest]
         return float(w[~seen].sum())
 

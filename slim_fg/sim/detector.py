@@ -60,6 +60,7 @@ from slim_fg.errors import SceneError
 from slim_fg.observation import Detection, Observation, RegionTest
 from slim_fg.scene.model import Box, Scene, SensorConfig
 from slim_fg.scene.voxel_map import WorldGeometry
+from slim_fg.view_planning.geometry import camera_poses as planar_camera_poses
 from slim_fg.vocabulary import SIZE_CLASSES, Vocabulary, load_vocabulary
 
 #: Default margin of the occlusion test [m]: surfaces this close before a point do not hide it.
@@ -101,7 +102,8 @@ def camera_pose(
 def camera_poses(
     poses_xy_yaw: NDArray[np.float64], height_m: float, pitch_rad: float | NDArray[np.float64] = 0.0
 ) -> NDArray[np.float64]:
-    """Vectorised :func:`camera_pose`.
+    """Vectorised :func:`camera_pose` (:func:`slim_fg.view_planning.geometry.camera_poses`, always
+    (n, 4, 4)).
 
     Parameters
     ----------
@@ -114,24 +116,7 @@ def camera_poses(
     (n, 4, 4) T_world_camera.
     """
     poses = np.asarray(poses_xy_yaw, dtype=np.float64).reshape(-1, 3)
-    n = poses.shape[0]
-    pitch = np.broadcast_to(np.asarray(pitch_rad, dtype=np.float64), (n,))
-    cy, sy = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    # R = Rz(yaw) @ Ry(pitch); Ry(p) = [[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]].
-    T = np.zeros((n, 4, 4))
-    T[:, 0, 0] = cy * cp
-    T[:, 0, 1] = -sy
-    T[:, 0, 2] = cy * sp
-    T[:, 1, 0] = sy * cp
-    T[:, 1, 1] = cy
-    T[:, 1, 2] = sy * sp
-    T[:, 2, 0] = -sp
-    T[:, 2, 2] = cp
-    T[:, 0, 3] = poses[:, 0]
-    T[:, 1, 3] = poses[:, 1]
-    T[:, 2, 3] = height_m
-    T[:, 3, 3] = 1.0
+    T: NDArray[np.float64] = planar_camera_poses(poses, height_m, pitch_rad)
     return T
 
 
