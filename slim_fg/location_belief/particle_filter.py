@@ -31,13 +31,14 @@ import functools
 import hashlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import logsumexp
 
 from slim_fg.location_belief.config import ParticleFilterConfig
+from slim_fg.location_belief.neighbours import DictRelationBeliefs, RelationBeliefs, neighbourhoods
 from slim_fg.location_belief.particles import (
     FreeSpaceSampler,
     ObjectParticles,
@@ -47,16 +48,19 @@ from slim_fg.location_belief.particles import (
     prediction_sigma,
 )
 from slim_fg.location_belief.potentials import (
-    context_potential,
     detection_sigma,
-    log_measurement_potential,
-    log_room_potential,
     predict_positions,
 )
 from slim_fg.location_belief.reinvigoration import NeighbourSource, RoomSource, draw_reinvigoration
 from slim_fg.location_belief.resampling import resample, systematic_resample
+from slim_fg.location_belief.weighting import (
+    Weigher,
+    bounded_log_factor,
+    check_beliefs,
+    detections_by_class,
+)
 from slim_fg.observation import Detection, Observation, RegionTest
-from slim_fg.relation_graph.relations import N_RELATIONS, Relation, invert_distribution
+from slim_fg.relation_graph.relations import Relation
 
 __all__ = [
     "BeliefEnvironment",
@@ -64,6 +68,7 @@ __all__ = [
     "DictRelationBeliefs",
     "LocationBelief",
     "RelationBeliefs",
+    "bounded_log_factor",
     "filter_step",
     "neighbourhoods",
     "update_beliefs",
@@ -71,59 +76,6 @@ __all__ = [
 
 #: The default settings (a module-level singleton: configs are frozen).
 DEFAULT_FILTER_CONFIG = ParticleFilterConfig()
-
-
-class RelationBeliefs(Protocol):
-    """The relation marginals as the filter uses them (``RelationMarginals`` fits).
-
-    ``belief(subject, obj)`` returns B(R_subject,obj) (6,) in RELATIONS order. If the object also
-    has ``entities`` (names), only pairs of listed entities are queried.
-    """
-
-    def belief(self, subject: str, obj: str) -> NDArray[np.float64]: ...
-
-
-class DictRelationBeliefs:
-    """Relation marginals given by hand: ``{(subject, obj): B(R_subject,obj)}``.
-
-    The reverse pair is the inverse distribution (:func:`invert_distribution`); a pair given
-    neither way is Disjoint with probability 1. Useful for tests, demos and hand-made scenes.
-
-    Parameters
-    ----------
-    table : mapping (subject, obj) -> (6,) distribution in RELATIONS order, or a mapping
-        (subject, obj) -> relation label -> probability (missing labels are 0).
-    entities : the entity names (default: every name in ``table``).
-    """
-
-    def __init__(self, table: Mapping[tuple[str, str], Any], entities: Sequence[str] | None = None) -> None:
-        from slim_fg.relation_graph.relations import RELATIONS, parse_relation
-
-        self._table: dict[tuple[str, str], NDArray[np.float64]] = {}
-        for (subject, obj), value in table.items():
-            if isinstance(value, Mapping):
-                b = np.zeros(len(RELATIONS))
-                for label, p in value.items():
-                    b[parse_relation(label)] = float(p)
-            else:
-                b = np.asarray(value, dtype=np.float64).reshape(-1)
-            if b.shape != (N_RELATIONS,) or np.any(b < 0) or not np.isclose(b.sum(), 1.0, atol=1e-6):
-                raise ValueError(f"table[{(subject, obj)!r}] must be a distribution over {RELATIONS}, got {value!r}")
-            if (obj, subject) in self._table:
-                raise ValueError(f"pair {(subject, obj)!r} is given both ways; give one, its inverse is implied")
-            self._table[(subject, obj)] = b / b.sum()
-        names = {n for pair in self._table for n in pair}
-        self.entities: tuple[str, ...] = tuple(sorted(names)) if entities is None else tuple(entities)
-
-    def belief(self, subject: str, obj: str) -> NDArray[np.float64]:
-        """B(R_subject,obj) (6,) in RELATIONS order."""
-        if (subject, obj) in self._table:
-            return self._table[(subject, obj)].copy()
-        if (obj, subject) in self._table:
-            return np.asarray(invert_distribution(self._table[(obj, subject)]), dtype=np.float64)
-        disjoint = np.zeros(N_RELATIONS)
-        disjoint[Relation.DISJOINT] = 1.0
-        return disjoint
 
 
 @dataclass(frozen=True)
@@ -183,207 +135,6 @@ def _keyed_rng(base_seed: int, name: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(entropy=base_seed, spawn_key=_name_key(name)))
 
 
-def _entity_names(marginals: Any) -> set[str] | None:
-    entities = getattr(marginals, "entities", None)
-    if entities is None:
-        return None
-    return {e if isinstance(e, str) else str(getattr(e, "name", e)) for e in entities}
-
-
-def neighbourhoods(
-    names: Sequence[str],
-    room_names: Sequence[str],
-    marginals: RelationBeliefs | None,
-    threshold: float,
-    subjects: Sequence[str] | None = None,
-) -> dict[str, list[tuple[str, NDArray[np.float64]]]]:
-    """Gamma(i) for each subject: the (name, B(R_ij)) with ``1 - B(R_ij = Disjoint) > threshold``.
-
-    Parameters
-    ----------
-    names : object names; room_names : room names (rooms are never subjects).
-    marginals : the relation marginals, or None (no context).
-    threshold : the paper's 0.2.
-    subjects : the objects to compute Gamma for (default all of ``names``).
-
-    Returns
-    -------
-    dict subject -> list of (neighbour name, (6,) belief), neighbours sorted by name.
-
-    Raises
-    ------
-    ValueError
-        If a belief is not a distribution over the 6 relations.
-    """
-    subjects = list(names) if subjects is None else list(subjects)
-    result: dict[str, list[tuple[str, NDArray[np.float64]]]] = {s: [] for s in subjects}
-    if marginals is None:
-        return result
-    known = _entity_names(marginals)
-    candidates = sorted(set(names) | set(room_names))
-    pairs = [
-        (subject, other)
-        for subject in subjects
-        if known is None or subject in known
-        for other in candidates
-        if other != subject and (known is None or other in known)
-    ]
-    if not pairs:
-        return result
-    raw = [np.asarray(marginals.belief(a, b), dtype=np.float64).reshape(-1) for a, b in pairs]
-    bad = [k for k, b in enumerate(raw) if b.shape != (N_RELATIONS,)]
-    if not bad:
-        table = np.stack(raw)
-        sums = table.sum(axis=1)
-        bad = list(np.flatnonzero(~(np.abs(sums - 1.0) <= 1e-6) | np.any(table < 0, axis=1)))
-    if bad:
-        a, b = pairs[bad[0]]
-        raise ValueError(
-            f"marginals.belief({a!r}, {b!r}) must be a distribution over 6 relations, got {raw[bad[0]]!r}"
-        )
-    keep = 1.0 - table[:, Relation.DISJOINT] > threshold
-    for (subject, other), b, k in zip(pairs, table, keep, strict=True):
-        if k:
-            result[subject].append((other, b))
-    return result
-
-
-def _detections_by_class(observation: Observation | None) -> dict[str, NDArray[np.float64]]:
-    if observation is None:
-        return {}
-    grouped: dict[str, list[NDArray[np.float64]]] = {}
-    for det in observation.detections:
-        if not isinstance(det, Detection):
-            raise TypeError(f"Observation.detections must hold Detection objects, got {type(det).__name__}")
-        grouped.setdefault(det.class_name, []).append(det.position_m)
-    return {c: np.vstack(p) for c, p in grouped.items()}
-
-
-def _check_beliefs(beliefs: Mapping[str, ObjectParticles]) -> int:
-    if not beliefs:
-        raise ValueError("beliefs is empty; initialise them with initialize_beliefs(...)")
-    sizes = set()
-    for key, b in beliefs.items():
-        if not isinstance(b, ObjectParticles):
-            raise TypeError(f"beliefs[{key!r}] must be ObjectParticles, got {type(b).__name__}")
-        if key != b.name:
-            raise ValueError(f"beliefs key {key!r} differs from the belief's name {b.name!r}")
-        sizes.add(b.n_particles)
-    if len(sizes) != 1:
-        raise ValueError(f"all beliefs must have the same number of particles M, got {sorted(sizes)}")
-    return sizes.pop()
-
-
-class _Weigher:
-    """Computes log phi_m + sum log phi_c for stacked particles of a subset of objects."""
-
-    def __init__(
-        self,
-        beliefs: Mapping[str, ObjectParticles],
-        observation: Observation | None,
-        detections: dict[str, NDArray[np.float64]],
-        gamma: dict[str, list[tuple[str, NDArray[np.float64]]]],
-        rooms: dict[str, RoomRegion],
-        neighbour_particles: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
-        config: ParticleFilterConfig,
-    ) -> None:
-        self.beliefs = beliefs
-        self.region: RegionTest | None = None if observation is None else observation.in_region
-        self.detections = detections
-        self.gamma = gamma
-        self.rooms = rooms
-        self.neighbour_particles = neighbour_particles
-        self.config = config
-        self.n_edges = 0
-        self.log_context = np.zeros((0, 0))
-
-    def __call__(self, subjects: Sequence[str], positions: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(S, M) log weights (unnormalised) for subjects' particles ``positions`` (S, M, 3)."""
-        n_s, m = positions.shape[:2]
-        logw = np.zeros((n_s, m))
-        mcfg = self.config.measurement
-        # Measurement: one region test per class over all particles of that class.
-        by_class: dict[str, list[int]] = {}
-        for row, name in enumerate(subjects):
-            by_class.setdefault(self.beliefs[name].class_name, []).append(row)
-        for class_name, rows in by_class.items():
-            pts = positions[rows].reshape(-1, 3)
-            inside: NDArray[np.bool_] | None = None
-            if self.region is not None:
-                flags = np.asarray(self.region(pts, class_name), dtype=bool).reshape(-1)
-                if flags.shape != (pts.shape[0],):
-                    raise ValueError(f"Observation.in_region returned shape {flags.shape} for {pts.shape[0]} points")
-                inside = flags.reshape(len(rows), m)
-            det = self.detections.get(class_name, np.empty((0, 3)))
-            for k, row in enumerate(rows):  # objects of one class: sizes may differ
-                sigma = detection_sigma(self.beliefs[subjects[row]].spec.size_m, mcfg)
-                logw[row] += log_measurement_potential(
-                    positions[row], None if inside is None else inside[k], det, sigma, mcfg
-                )
-        # Context against objects: all edges stacked (kept apart, in ``self.log_context``).
-        logm, logw = logw, np.zeros((n_s, m))
-        rows_e, x_j, w_j, s_i, s_j, b_e = [], [], [], [], [], []
-        room_edges: list[tuple[int, str, NDArray[np.float64]]] = []
-        for row, name in enumerate(subjects):
-            for other, b in self.gamma.get(name, []):
-                if other in self.rooms:
-                    room_edges.append((row, other, b))
-                    continue
-                pos_j, wts_j = self.neighbour_particles[other]
-                rows_e.append(row)
-                x_j.append(pos_j)
-                w_j.append(wts_j)
-                s_i.append(self.beliefs[name].spec.size_m)
-                s_j.append(self.beliefs[other].spec.size_m)
-                b_e.append(b)
-        ccfg = self.config.context
-        # Edges are stacked by the neighbour's particle count L (M, C, or 1 for a static landmark).
-        groups: dict[int, list[int]] = {}
-        for e, pos_j in enumerate(x_j):
-            groups.setdefault(pos_j.shape[0], []).append(e)
-        for _, members in sorted(groups.items()):
-            rows_arr = np.asarray([rows_e[e] for e in members], dtype=np.intp)
-            phi = context_potential(
-                positions[rows_arr],
-                np.stack([s_i[e] for e in members]),
-                np.stack([x_j[e] for e in members]),
-                np.stack([w_j[e] for e in members]),
-                np.stack([s_j[e] for e in members]),
-                np.stack([b_e[e] for e in members]),
-                ccfg,
-            )
-            with np.errstate(divide="ignore"):
-                np.add.at(logw, rows_arr, np.log(phi))
-        self.n_edges += len(rows_e)
-        # Context against rooms: one membership test per room over all particles.
-        if room_edges:
-            flat = positions.reshape(-1, 3)
-            inside_room = {
-                r: self.rooms[r].contains(flat).reshape(n_s, m) for r in sorted({e[1] for e in room_edges})
-            }
-            with np.errstate(divide="ignore"):
-                for row, room_name, b in room_edges:  # a loop over edges to rooms (few)
-                    logw[row] += log_room_potential(inside_room[room_name][row], b, ccfg)
-        self.log_context = logw
-        return logm + logw
-
-
-def bounded_log_factor(log_factor: NDArray[np.float64], max_ratio: float) -> NDArray[np.float64]:
-    """A log factor per particle (S, M) whose ratio between any two particles of a row is bounded.
-
-    Each row is shifted so that its largest finite entry is 0, then clipped below at
-    ``-log max_ratio`` (``-inf`` entries too): multiplying it into the weights moves mass between
-    two particles by at most ``max_ratio``. ``max_ratio = inf`` returns the input unchanged.
-    """
-    if not np.isfinite(max_ratio):
-        return log_factor
-    finite = np.where(np.isfinite(log_factor), log_factor, -np.inf)
-    top = np.max(finite, axis=1, keepdims=True) if finite.shape[1] else np.zeros((finite.shape[0], 1))
-    top = np.where(np.isfinite(top), top, 0.0)
-    result: NDArray[np.float64] = np.maximum(log_factor - top, -np.log(max_ratio))
-    return result
-
-
 def filter_step(
     beliefs: Mapping[str, ObjectParticles],
     observation: Observation | None,
@@ -413,7 +164,7 @@ def filter_step(
     -------
     BeliefUpdate
     """
-    m = _check_beliefs(beliefs)
+    m = check_beliefs(beliefs)
     names = list(beliefs)
     rooms = {r.name: r for r in environment.rooms}
     clash = sorted(set(rooms) & set(names))
@@ -429,7 +180,7 @@ def filter_step(
         if missing:
             raise ValueError(f"neighbours lacks Gamma(i) for {missing}; recompute it with neighbourhoods(...)")
         gamma = {n: list(neighbours[n]) for n in active}
-    detections = _detections_by_class(observation)
+    detections = detections_by_class(observation)
 
     # One generator per object, keyed by its name; in the representative mode each object's
     # C representatives are its generator's first draw (for every object, needed or not). A
@@ -526,7 +277,7 @@ def filter_step(
         predicted[row] = x
 
     # Step 4: weights of all particles of all objects at once.
-    weigher = _Weigher(beliefs, observation, detections, gamma, rooms, neighbour_particles, config)
+    weigher = Weigher(beliefs, observation, detections, gamma, rooms, neighbour_particles, config)
     logw = weigher(active, predicted) if active else np.zeros((0, m))
     log_context = weigher.log_context if active else np.zeros((0, m))
     if active:
@@ -621,7 +372,7 @@ class LocationBelief:
         config: ParticleFilterConfig = DEFAULT_FILTER_CONFIG,
         rng: np.random.Generator,
     ) -> None:
-        _check_beliefs(beliefs)
+        check_beliefs(beliefs)
         self.beliefs: dict[str, ObjectParticles] = dict(beliefs)
         self.marginals = marginals
         self.environment = environment
