@@ -62,3 +62,30 @@ def test_samples_and_snaps_are_observable_points_at_the_cup_centre_height(world:
     assert floor_height == pytest.approx(world.scene.bounds_min[2] + 0.11 / 2)  # cup 11 cm tall
     snapped, ok = resting.snap(drawn + np.array([0.04, -0.03, 0.02]))
     assert ok.all() and np.allclose(snapped, drawn)
+
+
+def test_spread_keeps_each_particles_mass_on_its_own_surface_and_off_seen_cells(world: SearchWorld) -> None:
+    resting = ObservableResting(world, "cup", MeasurementConfig.for_detector(1.0, 0.0))
+    points = resting.points[resting.observable]
+    n_floor = int(resting.observable[: world.floor_points.shape[0]].sum())
+    top, floor = points[n_floor], points[0]  # one furniture-top point, one floor point
+    assert top[2] - floor[2] > 0.3
+    cloud, mass = resting.spread(np.array([top, floor]), np.array([0.7, 0.3]), 0.5, 0.0)
+    assert cloud.shape == points.shape and mass.sum() == pytest.approx(1.0)
+    on_top = cloud[:, 2] > floor[2] + 0.2
+    assert mass[on_top].sum() == pytest.approx(0.7)  # the top particle's mass stays on tops
+    near = np.linalg.norm(cloud[:, :2] - top[:2], axis=1) <= 1.0
+    assert mass[on_top & ~near].sum() == 0.0  # ... within 2 bandwidths of it
+    # a view that saw the floor particle's neighbourhood moves its mass to unseen floor cells
+    resting.add_view(Observation(np.eye(4), (), _half_plane(float(floor[0]) + 0.25)))
+    _, after = resting.spread(np.array([top, floor]), np.array([0.7, 0.3]), 0.5, 0.0)
+    seen = cloud[:, 0] < float(floor[0]) + 0.25
+    moved = (mass > 0) & ~on_top
+    ratio = after[moved] / mass[moved]  # per point: seen cells keep CELL_MISS of the unseen ones' gain
+    assert (moved & seen).any() and (moved & ~seen).any()
+    assert np.allclose(ratio[seen[moved]], CELL_MISS * ratio[~seen[moved]][0])
+    assert after[~on_top].sum() == pytest.approx(0.3)  # the particle keeps its mass
+    # the uniform share: every unseen observable point gets the same floor of mass
+    _, uniform = resting.spread(np.array([top]), np.array([1.0]), 0.5, 1.0)
+    far = ~near & ~seen
+    assert np.allclose(uniform[far], uniform[far][0]) and uniform[far][0] > 0.0

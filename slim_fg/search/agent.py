@@ -98,6 +98,12 @@ class AgentConfig:
     resting : the target's prior and every re-drawn particle lie on observable resting
         surfaces and carry the earlier views' evidence (:mod:`slim_fg.search.resting`); False:
         the resting lattice of the whole map, no evidence for re-drawn particles.
+    lattice_scoring : with ``resting``, the planner scores views on the target belief spread
+        over the observable resting lattice (``ObservableResting.spread``: each particle's mass
+        over the points within 2 x ``spread_bandwidth_m``, weighted by the evidence map, plus
+        ``spread_uniform_share`` uniform) instead of on the M particles themselves.
+    spread_bandwidth_m : kernel standard deviation of that spread [m].
+    spread_uniform_share : share of the mass spread uniformly over the unseen lattice.
     """
 
     filter: ParticleFilterConfig = field(default_factory=ParticleFilterConfig)
@@ -117,6 +123,9 @@ class AgentConfig:
     localised_std_m: float = 0.5
     hybrid_on_top: bool = True
     resting: bool = True
+    lattice_scoring: bool = True
+    spread_bandwidth_m: float = 0.5
+    spread_uniform_share: float = 0.02
 
     def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
         """This config with the belief's measurement model set to a detector's own rates."""
@@ -132,6 +141,12 @@ class AgentConfig:
     def __post_init__(self) -> None:
         if self.stop_rule not in STOP_RULES:
             raise ValueError(f"AgentConfig.stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
+        if not self.spread_bandwidth_m > 0.0:
+            raise ValueError(f"AgentConfig.spread_bandwidth_m must be > 0, got {self.spread_bandwidth_m}")
+        if not 0.0 <= self.spread_uniform_share <= 1.0:
+            raise ValueError(
+                f"AgentConfig.spread_uniform_share must be in [0, 1], got {self.spread_uniform_share}"
+            )
         if not self.found_radius_m > 0.0:
             raise ValueError(f"AgentConfig.found_radius_m must be > 0, got {self.found_radius_m}")
         if not 0.0 < self.found_mass <= 1.0:
@@ -463,7 +478,6 @@ class SearchAgent:
                 landmark_gmms = {n: self.gmm(n) for n in cooccur}
         distances = self.world.navigation.distances_from(robot)
         self.last_distances = distances
-        target = self.target_belief
         return select_next_view(
             target_gmm,
             landmark_gmms,
@@ -476,10 +490,23 @@ class SearchAgent:
             target_class=self.target.name,
             method=self.method.utility,
             rng=self.rng,
-            target_particles=ParticleCloud(target.positions, target.weights),
+            target_particles=self._scoring_cloud(),
             landmark_particles=landmark_clouds,
             region_many=self._region_many,
         )
+
+    def _scoring_cloud(self) -> ParticleCloud:
+        """The target belief the planner scores views on (see ``AgentConfig.lattice_scoring``)."""
+        target = self.target_belief
+        if self.resting is None or not self.config.lattice_scoring:
+            return ParticleCloud(target.positions, target.weights)
+        points, weights = self.resting.spread(
+            target.positions,
+            target.weights,
+            self.config.spread_bandwidth_m,
+            self.config.spread_uniform_share,
+        )
+        return ParticleCloud(points, weights)
 
     def plan(self, robot_xy: NDArray[np.float64]) -> PlannedView:
         """The next view: the planner's choice, else the coverage fallback, else a turn on the spot.

@@ -18,6 +18,8 @@ particles). A point is looked up at its nearest lattice point within
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -25,7 +27,7 @@ from slim_fg.location_belief import MeasurementConfig
 from slim_fg.observation import Observation
 from slim_fg.search.world import SearchWorld
 
-__all__ = ["EVIDENCE_RADIUS_M", "ObservableResting"]
+__all__ = ["EVIDENCE_RADIUS_M", "SPREAD_HEIGHT_SCALE", "ObservableResting"]
 
 #: A lattice point stands for its cell (0.2 m x 0.2 m of surface); a view whose E holds the
 #: point may still miss an object at the cell's edge (E's boundary crosses the cell), so one
@@ -35,6 +37,11 @@ CELL_MISS = 0.1
 #: A particle takes the evidence of its nearest lattice point within this distance [m] (the
 #: lattice step is 0.2 m, so every resting point has one within 0.15 m).
 EVIDENCE_RADIUS_M = 0.3
+
+#: When a particle's mass is spread over nearby lattice points, height differences count this
+#: many times more than horizontal ones: a particle on a table top spreads over the table top,
+#: not onto the floor under it (tops and floor differ by >= 0.3 m in height, 3 m here).
+SPREAD_HEIGHT_SCALE = 10.0
 
 
 class ObservableResting:
@@ -55,6 +62,7 @@ class ObservableResting:
         self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
         ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
         self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
+        self._tree: Any = None
 
     def add_view(self, observation: Observation) -> None:
         """Fold one view into the evidence map (only views without a target detection count)."""
@@ -70,6 +78,68 @@ class ObservableResting:
         """Share of the observable resting points that at least one view has seen."""
         n = int(self.observable.sum())
         return float(np.sum(self.observable & (self.log_map < 0.0)) / n) if n else 0.0
+
+    def spread(
+        self,
+        positions: NDArray[np.float64],
+        weights: NDArray[np.float64],
+        bandwidth_m: float,
+        uniform_share: float,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The belief as mass on the observable lattice, for scoring views (the planner's cloud).
+
+        Each particle's weight is spread over the observable lattice points within 2 x
+        ``bandwidth_m`` of it (Gaussian kernel of that std, heights scaled by
+        :data:`SPREAD_HEIGHT_SCALE`), in proportion to kernel x the evidence map there, so a
+        particle keeps its mass (it already carries its own evidence) but moves it off the cells a
+        view has emptied; then ``uniform_share`` of the total is added uniformly x evidence over
+        all observable points. A view scored on this cloud sees the area the particles stand for,
+        not how many of 100 samples happen to fall in its E.
+
+        Parameters
+        ----------
+        positions : (M, 3) particle positions [m].
+        weights : (M,) normalised particle weights.
+        bandwidth_m : kernel standard deviation [m].
+        uniform_share : share of the mass spread uniformly (x evidence) over the observable points.
+
+        Returns
+        -------
+        ``(points (Q, 3), weights (Q,))``: observable lattice points and their normalised mass
+        (the particles themselves if no lattice point is observable).
+        """
+        index = np.flatnonzero(self.observable)
+        w = np.asarray(weights, dtype=np.float64).reshape(-1)
+        x = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+        if index.size == 0 or x.shape[0] == 0:
+            return x, w
+        points = self.points[index]
+        evidence = np.exp(self.log_map[index])
+        scale = np.array([1.0, 1.0, SPREAD_HEIGHT_SCALE])
+        tree = self._spread_tree()
+        neighbours = tree.query_ball_point(x * scale, 2.0 * bandwidth_m)
+        counts = np.fromiter((len(n) for n in neighbours), dtype=np.intp, count=len(neighbours))
+        owner = np.repeat(np.arange(x.shape[0]), counts)
+        point = np.fromiter((i for n in neighbours for i in n), dtype=np.intp, count=int(counts.sum()))
+        d2 = np.sum((points[point] * scale - x[owner] * scale) ** 2, axis=1)
+        kernel = np.exp(-0.5 * d2 / bandwidth_m**2) * evidence[point]
+        total = np.bincount(owner, weights=kernel, minlength=x.shape[0])
+        share = np.where(total[owner] > 0.0, kernel / np.where(total[owner] > 0.0, total[owner], 1.0), 0.0)
+        mass = np.bincount(point, weights=w[owner] * share, minlength=index.size).astype(np.float64)
+        spread_total = float(mass.sum())
+        if spread_total <= 0.0:
+            mass = evidence.copy()
+            spread_total = float(mass.sum())
+        mass = mass + uniform_share * spread_total * evidence / max(float(evidence.sum()), 1e-300)
+        return points, mass / float(mass.sum())
+
+    def _spread_tree(self) -> Any:
+        if self._tree is None:
+            from scipy.spatial import cKDTree
+
+            scale = np.array([1.0, 1.0, SPREAD_HEIGHT_SCALE])
+            self._tree = cKDTree(self.points[np.flatnonzero(self.observable)] * scale)
+        return self._tree
 
     # --- RestingSurfaces ----------------------------------------------------------------------
     def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:

@@ -13,6 +13,8 @@ token                  what it switches (our default -> the paper / the old beha
 ``belief-0.9-0.1``     the belief assumes the old fixed 0.9 / 0.1 detector, whatever the sensor is
 ``context-paper``      the context compounds at every update and is unbounded (Algorithm 1)
 ``no-resting``         prior and re-drawn particles on the whole resting lattice, no view evidence
+``no-lattice``         views scored on the M target particles, not on their mass spread over the
+                       observable resting lattice
 ``omega-paper``        omega_n = component weight, eq. 5 feasibility (no visible mass, no anchors)
 ``utility-paper``      U = omega + alpha / arctan(sigma d) (eq. 6 / 7) instead of gain per second
 ``no-anchors``         only the paper's candidates around the component means
@@ -68,6 +70,7 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
     "belief-0.9-0.1": lambda cfg: replace(cfg, fixed_measurement=MeasurementConfig()),
     "context-paper": _filter(context=ContextConfig.paper()),
     "no-resting": _agent(lambda a: replace(a, resting=False)),
+    "no-lattice": _agent(lambda a: replace(a, lattice_scoring=False)),
     "omega-paper": _planner(omega="component-weight"),
     "utility-paper": _agent(
         lambda a: replace(a, planner=replace(a.planner, utility=replace(a.planner.utility, form="paper")))
@@ -84,6 +87,7 @@ ABLATIONS["paper"] = lambda cfg: _apply(
         "belief-0.9-0.1",
         "context-paper",
         "no-resting",
+        "no-lattice",
         "reinvigoration-paper",
         "omega-paper",
         "utility-paper",
