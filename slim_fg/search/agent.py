@@ -215,6 +215,8 @@ class SearchAgent:
         self.class_of = {o.name: o.class_name for o in (target, *self.landmarks)}
         self.last_update: BeliefUpdate | None = None
         self.last_distances: DistanceField | None = None
+        #: object name -> the GMM the last planning step fitted to its belief (for display).
+        self.last_gmms: dict[str, LocationGMM] = {}
         self._quiet_converged_views = 0
         self._executed_views: list[NDArray[np.float64]] = []
 
@@ -367,7 +369,9 @@ class SearchAgent:
     def gmm(self, name: str) -> LocationGMM:
         """GMM of one object's belief."""
         belief = self.beliefs[name]
-        return fit_location_gmm(belief.positions, belief.log_weights, self.config.gmm, rng=self.rng)
+        gmm = fit_location_gmm(belief.positions, belief.log_weights, self.config.gmm, rng=self.rng)
+        self.last_gmms[name] = gmm
+        return gmm
 
     def cooccurrence(self) -> dict[str, float]:
         """CoOccur(target, j) = 1 - B(R_target,j = Disjoint) for every tracked landmark."""
@@ -489,10 +493,13 @@ class SearchAgent:
         """
         pose = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
         self.last_distances = None
+        self.last_gmms = {}
         try:
             choice = self.next_view(pose[:2])
             mass = float(choice.visible_mass[choice.index])
-            return PlannedView(choice.pose_xyyaw, choice.T_world_camera, mass, "planner")
+            return PlannedView(
+                choice.pose_xyyaw, choice.T_world_camera, mass, "planner", float(choice.utility)
+            )
         except NoFeasibleViewError:
             pass
         fallback = self.coverage_view(pose[:2])
@@ -516,9 +523,11 @@ class PlannedView:
     T_world_camera : (4, 4) camera pose with the head tilt.
     expected_mass : target belief mass the planner expects in its E (NaN for a blind turn).
     source : ``'planner'`` (U_DS / U_HS), ``'coverage'`` (the fallback) or ``'turn'``.
+    utility : the chosen candidate's U_DS / U_HS (NaN for the fallbacks, which rank by mass).
     """
 
     pose_xyyaw: NDArray[np.float64]
     T_world_camera: NDArray[np.float64]
     expected_mass: float
     source: str
+    utility: float = float("nan")

@@ -41,7 +41,7 @@ from slim_fg.relation_graph.marginals import (
 )
 from slim_fg.scene.model import Scene, SceneObject
 from slim_fg.scene.navigation import path_length_m, travel_time_s
-from slim_fg.search.agent import AgentConfig, SearchAgent
+from slim_fg.search.agent import AgentConfig, PlannedView, SearchAgent
 from slim_fg.search.methods import SearchMethod, get_method
 from slim_fg.search.world import SearchWorld, WorldConfig
 from slim_fg.seeding import make_rng
@@ -273,6 +273,132 @@ def oracle_path_length(
 
 
 # --- the loop ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SearchTrial:
+    """One simulated search set up and not yet run (what :func:`prepare_search` builds).
+
+    Attributes
+    ----------
+    scene : the trial's scene: the target at its placement, the sensor at the profile's rates.
+    target : the target object in that scene.
+    placement : the placement index used (``placement`` modulo the number of placements).
+    method : the search method.
+    profile : the detector's error rates.
+    agent : the searching agent (its own generator).
+    detector : the simulated detector of the trial scene.
+    rng_sensor : the detector's generator (pass it to every ``detector.observe``).
+    start_pose : (3,) the robot's start (x [m], y [m], yaw [rad]).
+    """
+
+    scene: Scene
+    target: SceneObject
+    placement: int
+    method: SearchMethod
+    profile: SensorProfile
+    agent: SearchAgent
+    detector: Detector
+    rng_sensor: np.random.Generator
+    start_pose: NDArray[np.float64]
+
+
+def prepare_search(
+    scene: Scene,
+    world: SearchWorld,
+    target: str,
+    method: str | SearchMethod,
+    marginals: RelationBeliefs | None,
+    *,
+    seed: int,
+    placement: int = 0,
+    config: EpisodeConfig | None = None,
+) -> SearchTrial:
+    """Set up one simulated search: trial scene, generators, detector, priors and agent.
+
+    The seed's generator is spawned into three streams, in this order: the Known methods'
+    noisy landmark priors, the agent, the detector. :func:`run_search` and the service's
+    simulated sessions (:mod:`slim_fg.service`) both start here, so a search driven over HTTP
+    draws exactly the numbers ``slim-fg search`` draws. Parameters as for :func:`run_search`.
+    """
+    cfg = config if config is not None else EpisodeConfig()
+    spec = method if isinstance(method, SearchMethod) else get_method(method)
+    target_obj = resolve_target(scene, target)
+    k = placement % len(target_obj.placements)
+    trial_scene = scene.with_placements({target_obj.id: k})
+    profile = sensor_profile(scene, cfg.sensor_profile)
+    trial_scene = replace(trial_scene, sensor=profile.apply(trial_scene.sensor))
+    target_obj = trial_scene.object(target_obj.id)
+    rng = make_rng(seed)
+    rng_prior, rng_agent, rng_sensor = rng.spawn(3)
+    detector = Detector(trial_scene, world.geometry)
+    priors = noisy_priors(trial_scene, cfg.known_prior_variance_m2, rng=rng_prior)
+    agent = SearchAgent(
+        world,
+        object_spec(target_obj),
+        [object_spec(o) for o in trial_scene.landmarks()],
+        marginals,
+        spec,
+        priors=priors,
+        config=(
+            cfg.agent.with_detector(profile.p_true_positive, profile.p_false_positive)
+            if cfg.fixed_measurement is None
+            else replace(cfg.agent, filter=replace(cfg.agent.filter, measurement=cfg.fixed_measurement))
+        ),
+        rng=rng_agent,
+    )
+    start = np.asarray(trial_scene.start_pose, dtype=np.float64)
+    return SearchTrial(
+        trial_scene, target_obj, k, spec, profile, agent, detector, rng_sensor, start
+    )
+
+
+@dataclass(frozen=True)
+class PlannedMove:
+    """One planning step and the drive to its pose (what :func:`plan_move` returns).
+
+    Attributes
+    ----------
+    planned : the agent's choice.
+    goal : (3,) base pose to drive to (x [m], y [m], yaw [rad]); the current pose when the
+        planner's pose cannot be reached.
+    T_world_camera : (4, 4) camera pose to look from at ``goal``.
+    path : (k >= 2, 2) navigation waypoints [m], the current position first, ``goal`` last.
+    planning_time_s : wall time of ``agent.plan`` [s].
+    """
+
+    planned: PlannedView
+    goal: NDArray[np.float64]
+    T_world_camera: NDArray[np.float64]
+    path: NDArray[np.float64]
+    planning_time_s: float
+
+
+def plan_move(
+    agent: SearchAgent,
+    world: SearchWorld,
+    pose: NDArray[np.float64],
+    T_view: NDArray[np.float64],
+) -> PlannedMove:
+    """Plan the next view from ``pose`` (3,) and the navigation path there.
+
+    A goal the navigation grid cannot reach (a fallback pose cut off from the robot) becomes
+    "stay": the current pose, looked at again from ``T_view`` (4, 4), the last camera pose.
+    """
+    t_plan = time.perf_counter()
+    planned = agent.plan(pose)
+    goal, T_next = planned.pose_xyyaw, planned.T_world_camera
+    planning_time = time.perf_counter() - t_plan
+    try:
+        distances = agent.last_distances or world.navigation.distances_from(pose[:2])
+        path = distances.path_to(goal[:2])
+    except SceneError:  # the goal is cut off (a planner fallback pose): stay
+        goal = pose.copy()
+        T_next = T_view
+        path = np.vstack([pose[:2], pose[:2]])
+    if path.shape[0] == 0:
+        path = np.vstack([pose[:2], goal[:2]])
+    return PlannedMove(planned, goal, T_next, path, planning_time)
+
+
 def run_search(
     scene: Scene,
     world: SearchWorld,
@@ -302,31 +428,11 @@ def run_search(
     """
     t_wall = time.perf_counter()
     cfg = config if config is not None else EpisodeConfig()
-    spec = method if isinstance(method, SearchMethod) else get_method(method)
-    target_obj = resolve_target(scene, target)
-    k = placement % len(target_obj.placements)
-    trial_scene = scene.with_placements({target_obj.id: k})
-    profile = sensor_profile(scene, cfg.sensor_profile)
-    trial_scene = replace(trial_scene, sensor=profile.apply(trial_scene.sensor))
-    target_obj = trial_scene.object(target_obj.id)
-    rng = make_rng(seed)
-    rng_prior, rng_agent, rng_sensor = rng.spawn(3)
-    detector = Detector(trial_scene, world.geometry)
-    priors = noisy_priors(trial_scene, cfg.known_prior_variance_m2, rng=rng_prior)
-    agent = SearchAgent(
-        world,
-        object_spec(target_obj),
-        [object_spec(o) for o in trial_scene.landmarks()],
-        marginals,
-        spec,
-        priors=priors,
-        config=(
-            cfg.agent.with_detector(profile.p_true_positive, profile.p_false_positive)
-            if cfg.fixed_measurement is None
-            else replace(cfg.agent, filter=replace(cfg.agent.filter, measurement=cfg.fixed_measurement))
-        ),
-        rng=rng_agent,
+    trial = prepare_search(
+        scene, world, target, method, marginals, seed=seed, placement=placement, config=cfg
     )
+    spec, agent, detector, rng_sensor = trial.method, trial.agent, trial.detector, trial.rng_sensor
+    trial_scene, target_obj, profile, k = trial.scene, trial.target, trial.profile, trial.placement
     robot = scene.robot
     pose = np.asarray(trial_scene.start_pose, dtype=np.float64)
     height = float(scene.sensor.camera_height_m)
@@ -367,19 +473,9 @@ def run_search(
         if views >= cfg.max_views:
             termination = "max-views"
             break
-        t_plan = time.perf_counter()
-        planned = agent.plan(pose)
-        goal, T_next = planned.pose_xyyaw, planned.T_world_camera
-        planning_times.append(time.perf_counter() - t_plan)
-        try:
-            distances = agent.last_distances or world.navigation.distances_from(pose[:2])
-            path = distances.path_to(goal[:2])
-        except SceneError:  # the goal is cut off (a planner fallback pose): stay
-            goal = pose.copy()
-            T_next = T_view
-            path = np.vstack([pose[:2], pose[:2]])
-        if path.shape[0] == 0:
-            path = np.vstack([pose[:2], goal[:2]])
+        move = plan_move(agent, world, pose, T_view)
+        planned, goal, T_next, path = move.planned, move.goal, move.T_world_camera, move.path
+        planning_times.append(move.planning_time_s)
         step_time = travel_time_s(path, float(pose[2]), float(goal[2]), robot)
         if elapsed + step_time + robot.observation_time_s > cfg.max_time_s:  # no time to look there
             termination = "timeout"
@@ -474,12 +570,16 @@ __all__ = [
     "BeliefSnapshot",
     "EpisodeConfig",
     "EpisodeLog",
+    "PlannedMove",
+    "SearchTrial",
     "episode_entities",
     "instance_classes",
     "instance_marginals",
     "load_world",
     "noisy_priors",
     "oracle_path_length",
+    "plan_move",
+    "prepare_search",
     "relation_marginals",
     "resolve_target",
     "run_episode",
