@@ -26,6 +26,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "slim_fg.cli.search",
     "slim_fg.cli.bench",
     "slim_fg.cli.demo",
+    "slim_fg.cli.serve",
 )
 
 
