@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
+import re
 import shutil
 import socket
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -18,6 +22,7 @@ from pathlib import Path
 from slim_fg.service import ServiceConfig, create_app
 from slim_fg.service.app import ServiceApp
 
+ROOT = Path(__file__).resolve().parent.parent
 SCENE = Path(__file__).parent / "data" / "search" / "two_rooms.yaml"
 
 
@@ -91,3 +96,29 @@ def live_server(app: ServiceApp) -> Iterator[str]:
     finally:
         server.should_exit = True
         thread.join(timeout=10)
+
+
+def start_serve(*args: str) -> tuple[subprocess.Popen[str], str]:
+    """Run ``slim-fg serve --port 0 ARGS`` in a subprocess; return it and its URL once healthy."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    env.pop("SLIM_FG_TOKEN", None)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "slim_fg.cli.main", "serve", "--port", "0", *args],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )
+    assert process.stdout is not None
+    line = process.stdout.readline()
+    match = re.search(r"http://[\d.]+:\d+", line)
+    assert match, line + (process.stderr.read() if process.stderr else "")
+    url = match.group(0)
+    import httpx
+
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            if httpx.get(f"{url}/health", timeout=2).status_code == 200:
+                return process, url
+        except httpx.TransportError:
+            pass
+        assert process.poll() is None and time.monotonic() < deadline, "serve did not start"
+        time.sleep(0.1)

@@ -76,6 +76,7 @@ def register(subparsers: Any) -> None:
 
 def _cmd_serve(args: argparse.Namespace) -> int:
     import logging
+    import signal
     import socket
     import sys
     from pathlib import Path
@@ -125,9 +126,15 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         else f"slim-fg serve: http://{host}:{port}",
         flush=True,
     )
+    # uvicorn shuts down on SIGINT / SIGTERM, then raises the signal again for the handler
+    # that was there before: a stop is a clean exit (status 0), not an interruption.
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)
     try:
         server.run(sockets=[sock])
+    except KeyboardInterrupt:
+        pass
     finally:
+        signal.signal(signal.SIGTERM, previous)
         sock.close()
     sys.stdout.flush()
     return 0

@@ -38,7 +38,7 @@ function makeFrame(m) {
   const dx = m.bounds_max[0] - m.bounds_min[0];
   const dy = m.bounds_max[1] - m.bounds_min[1];
   const width = canvas.width;
-  canvas.height = Math.max(400, Math.min(820, Math.round(width * dy / dx)));
+  canvas.height = Math.max(400, Math.min(760, Math.round(width * dy / dx)));
   const s = Math.min((width - 2 * MARGIN) / dx, (canvas.height - 2 * MARGIN) / dy);
   return {
     s,
