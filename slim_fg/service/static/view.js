@@ -200,7 +200,7 @@ function showFacts(b) {
   ];
   if (b.planned) {
     const p = b.planned;
-    facts.push(["next view", `(${p.pose.x.toFixed(2)}, ${p.pose.y.toFixed(2)}) yaw ${p.pose.yaw.toFixed(2)} tilt ${p.pose.tilt.toFixed(2)}`]);
+    facts.push(["planned view", `(${p.pose.x.toFixed(2)}, ${p.pose.y.toFixed(2)}) yaw ${p.pose.yaw.toFixed(2)} tilt ${p.pose.tilt.toFixed(2)}`]);
     facts.push(["from", p.source]);
     facts.push(["utility", p.utility === null ? "–" : p.utility.toFixed(3)]);
     facts.push(["visible mass", p.visible_mass === null ? "–" : p.visible_mass.toFixed(3)]);
