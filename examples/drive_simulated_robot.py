@@ -63,6 +63,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except httpx.HTTPError as exc:
         print(f"drive_simulated_robot: cannot reach {args.url}: {exc}", file=sys.stderr)
         return 2
+    except ValueError as exc:  # refused before sending (pydantic checks the request here)
+        print(f"drive_simulated_robot: error: {exc}", file=sys.stderr)
+        return 2
     outcome = "FOUND" if result.success else f"NOT FOUND ({result.termination})"
     print(f"{outcome}\n  views: {result.views}\n  search time: {result.search_time_s:.1f} s\n"
           f"  path length: {result.path_length_m:.2f} m")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import base64
 import json
 import math
+from pathlib import Path
 
 import pytest
 import yaml
@@ -381,6 +382,9 @@ def test_cli_refuses_a_non_loopback_host_without_token(capsys, monkeypatch):
     assert "needs a token" in capsys.readouterr().err
     assert main(["serve", "--simulate", "no/such/scene.yaml"]) == 2
     assert "scene file not found" in capsys.readouterr().err
+    bad = Path(__file__).parent / "data" / "scenes" / "bad_not_yaml.yaml"
+    assert main(["serve", "--simulate", str(bad)]) == 2
+    assert "not valid YAML" in capsys.readouterr().err
 
 
 def test_idle_sessions_expire():

@@ -76,18 +76,27 @@ def test_concurrent_sessions_each_give_their_own_episode():
         assert result.success == reference["success"], seed  # type: ignore[attr-defined]
 
 
-def test_serve_cli_with_the_example_client():
-    process, url = start_serve("--simulate", str(SCENE))
+def test_serve_cli_with_the_example_client_finds_the_coffee_machine():
+    """The issue's "done when": ``slim-fg serve --simulate maps/apartment.yaml`` and the example
+    client find the coffee machine over HTTP, as ``slim-fg search`` does with that seed."""
+    process, url = start_serve("--simulate", str(ROOT / "maps" / "apartment.yaml"))
     try:
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
         drive = subprocess.run(
             [sys.executable, str(EXAMPLES / "drive_simulated_robot.py"), "--url", url,
-             "--target", "cup", "--seed", "3"],
+             "--target", "coffee_machine", "--seed", "1"],
             capture_output=True, text=True, timeout=300, env=env,
         )
         assert drive.returncode == 0, drive.stdout + drive.stderr
-        assert "FOUND" in drive.stdout and "views: 3" in drive.stdout
-        assert "/view" in drive.stdout
+        assert "FOUND" in drive.stdout and "/view" in drive.stdout
+        search = subprocess.run(
+            [sys.executable, "-m", "slim_fg.cli.main", "search", "--target", "coffee_machine",
+             "--seed", "1"],
+            capture_output=True, text=True, timeout=300, env=env,
+        )
+        assert search.returncode == 0
+        tail = search.stdout[search.stdout.index("views:"):]  # views, search time, path length
+        assert drive.stdout.endswith(tail), (drive.stdout, search.stdout)
         bad = subprocess.run(
             [sys.executable, str(EXAMPLES / "drive_simulated_robot.py"), "--url", url,
              "--target", "sofa"],

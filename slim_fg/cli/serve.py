@@ -100,6 +100,10 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         max_body_bytes=args.max_body_bytes,
         max_map_pixels=args.max_map_pixels,
     )
+    if config.simulate is not None:  # a bad scene is bad input (exit 2), found before binding
+        from slim_fg.search.episode import load_world
+
+        load_world(config.simulate)
     family = socket.AF_INET6 if ":" in args.host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)

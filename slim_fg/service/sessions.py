@@ -131,7 +131,11 @@ class Session:
             observation = self.world.observation(T, detections)
         confirmed = self.agent.observe(observation)
         unobservable = self.agent.unobservable_mass()
-        robot = request.robot_pose or convert.base_pose_of_camera(T)
+        robot = (
+            request.robot_pose
+            if request.robot_pose is not None
+            else convert.base_pose_of_camera(T)
+        )
         self._extend_trajectory(robot)
         self._last_camera = T
         out = [convert.detection_out(d, s) for d, s in zip(observation.detections, scores)]
