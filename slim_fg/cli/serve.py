@@ -44,11 +44,11 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--token", default=None,
-        help="shared secret every request must carry (default: $SLIM_FG_TOKEN; required "
-        "for a non-loopback --host)",
+        help="shared secret every request must carry (default: $SLIM_FG_TOKEN, which other "
+        "users cannot read from the process list; required for a non-loopback --host)",
     )
     parser.add_argument(
-        "--data-dir", default=None,
+        "--data-dir", default=None, metavar="DIR",
         help="extra folder of scenes (DIR/maps/NAME.yaml) and knowledge bases "
         "(DIR/kb/NAME.json), searched before the bundled ones",
     )
@@ -57,18 +57,18 @@ def register(subparsers: Any) -> None:
         help="scene file whose simulated detector serves sessions created with simulate=true",
     )
     parser.add_argument(
-        "--idle-timeout", type=float, default=900.0,
+        "--idle-timeout", type=float, default=900.0, metavar="S",
         help="delete a session unused this long [s] (default 900)",
     )
     parser.add_argument(
-        "--max-sessions", type=int, default=64, help="sessions open at once (default 64)"
+        "--max-sessions", type=int, default=64, metavar="N", help="sessions open at once (default 64)"
     )
     parser.add_argument(
-        "--max-body-bytes", type=int, default=16 * 2**20,
+        "--max-body-bytes", type=int, default=16 * 2**20, metavar="B",
         help="largest request body [bytes] (default 16 MiB)",
     )
     parser.add_argument(
-        "--max-map-pixels", type=int, default=4_000_000,
+        "--max-map-pixels", type=int, default=4_000_000, metavar="P",
         help="largest uploaded map [pixels, or 5 cm floor cells] (default 4000000)",
     )
     parser.set_defaults(func=_cmd_serve)
