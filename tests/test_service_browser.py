@@ -116,7 +116,10 @@ def test_page_draws_particles_and_view_pose_after_each_observation(browser, serv
     picture_2 = browser.execute_script("return document.getElementById('map').toDataURL()")
     assert picture_2 != picture_1  # the belief moved
     status = browser.find_element("id", "status").text
-    assert "2 observation(s)" in status
+    if second["found"] == "true":  # the second look may already see the cup
+        assert "FOUND the cup after 1 view pose(s)" in status
+    else:
+        assert "2 observation(s)" in status
     browser.save_screenshot(str(tmp_path / "page.png"))
     client.delete_session(session.id)
     from selenium.webdriver.support.ui import WebDriverWait
