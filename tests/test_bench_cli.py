@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from slim_fg.benchmark.harness import BenchmarkConfig, run_benchmark
+from slim_fg.benchmark import BenchmarkConfig, run_benchmark
 from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
 from slim_fg.cli.main import main
 

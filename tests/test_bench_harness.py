@@ -11,19 +11,19 @@ from pathlib import Path
 
 import pytest
 
-from slim_fg.benchmark.harness import (
+from slim_fg.benchmark import (
     METHODS,
     BenchmarkConfig,
     BenchmarkError,
     EpisodeSpec,
     EpisodeStore,
     episode_seed,
-    make_record,
     parse_methods,
     parse_targets,
     plan_episodes,
     run_benchmark,
 )
+from slim_fg.benchmark.harness import make_record
 from slim_fg.benchmark.metrics import summarize
 from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
 
@@ -215,7 +215,7 @@ def test_rerun_skips_finished_episodes(scene_file, tmp_path):
 KILL_SCRIPT = textwrap.dedent(
     """
     import os, sys
-    from slim_fg.benchmark.harness import BenchmarkConfig, run_benchmark
+    from slim_fg.benchmark import BenchmarkConfig, run_benchmark
     from slim_fg.benchmark.synthetic import synthetic_episode, two_placements
 
     calls = 0
@@ -313,7 +313,7 @@ def test_process_pool_survives_a_dying_worker_and_resumes(scene_file, tmp_path):
 
 def test_placements_are_read_from_the_scene_file(tmp_path):
     scene_file = pytest.importorskip("slim_fg.scene.scene_file")
-    from slim_fg.benchmark.harness import scene_n_placements
+    from slim_fg.benchmark.plan import scene_n_placements
     from slim_fg.scene.model import Box, Placement, Room, Scene, SceneObject
 
     table = SceneObject("table", "table", Box([2.0, 0.0, 0.375], [1.0, 0.8, 0.75]))
@@ -413,7 +413,7 @@ def test_an_unsearchable_episode_is_recorded_not_lost(scene_file, tmp_path):
 
 def test_trials_cycle_through_the_searchable_placements(tmp_path):
     scene_file = pytest.importorskip("slim_fg.scene.scene_file")
-    from slim_fg.benchmark.harness import scene_n_placements, scene_placements
+    from slim_fg.benchmark.plan import scene_n_placements, scene_placements
 
     path = tmp_path / "marked.yaml"
     source = (REPO / "tests" / "data" / "scenes" / "small.yaml").read_text()

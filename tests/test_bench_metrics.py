@@ -11,7 +11,6 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy import stats
 
-from slim_fg.benchmark.harness import load_records
 from slim_fg.benchmark.metrics import (
     mean_interval,
     planning_median_ms,
@@ -22,6 +21,7 @@ from slim_fg.benchmark.metrics import (
     wilson_interval,
 )
 from slim_fg.benchmark.report import markdown_table, write_report, write_tables
+from slim_fg.benchmark.store import load_records
 
 FIXTURE = Path(__file__).parent / "data" / "bench" / "episodes_fixture.jsonl"
 T_975_DF2 = 4.302652729749462  # scipy.stats.t.ppf(0.975, 2)

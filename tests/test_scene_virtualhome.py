@@ -206,7 +206,7 @@ def test_cli_import_drops_what_no_reachable_pose_can_detect(tmp_path, capsys):
 
 
 def test_cli_import_keep_undetectable_marks_them(tmp_path, capsys):
-    from slim_fg.benchmark.harness import scene_placements
+    from slim_fg.benchmark.plan import scene_placements
 
     out = tmp_path / "tiny_shelf.yaml"
     argv = ["scene", "import", str(TINY_SHELF), "--out", str(out), "--seed", "3"]

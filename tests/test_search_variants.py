@@ -6,8 +6,8 @@ import math
 
 import pytest
 
+from slim_fg.benchmark.config import EpisodeSpec
 from slim_fg.benchmark.executors import timed_episode
-from slim_fg.benchmark.harness import EpisodeSpec
 from slim_fg.search.episode import EpisodeConfig
 from slim_fg.search.variants import ABLATIONS, UnknownVariantError, episode_config, parse_variant
 

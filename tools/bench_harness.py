@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from slim_fg.benchmark.harness import BenchmarkConfig, load_records, run_benchmark
+from slim_fg.benchmark import BenchmarkConfig, load_records, run_benchmark
 from slim_fg.benchmark.report import write_report
 from slim_fg.benchmark.synthetic import synthetic_episode
 from slim_fg.paths import default_scene_path

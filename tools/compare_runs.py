@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from slim_fg.benchmark.harness import load_records
 from slim_fg.benchmark.metrics import CellSummary, summarize
+from slim_fg.benchmark.store import load_records
 
 SHORT = {"success_rate": "succ", "views": "views", "spl": "SPL", "search_time_s": "time (s)"}
 

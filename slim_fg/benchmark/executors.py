@@ -1,7 +1,7 @@
 """Executors: run episode specs and yield their outcomes as they finish.
 
-Input: :class:`~slim_fg.benchmark.harness.EpisodeSpec` list, an episode function and a
-:class:`~slim_fg.benchmark.harness.BenchmarkConfig` (``jobs``, ``executor``, ``scheduler``).
+Input: :class:`~slim_fg.benchmark.config.EpisodeSpec` list, an episode function and a
+:class:`~slim_fg.benchmark.config.BenchmarkConfig` (``jobs``, ``executor``, ``scheduler``).
 Output: an iterator of :class:`EpisodeOutcome`, in completion order. Workers only compute; the
 caller (the harness, in the parent process) is the only writer of the episodes file.
 
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from slim_fg.benchmark.harness import BenchmarkConfig, EpisodeFn, EpisodeSpec
+    from slim_fg.benchmark.config import BenchmarkConfig, EpisodeFn, EpisodeSpec
 
 logger = logging.getLogger(__name__)
 

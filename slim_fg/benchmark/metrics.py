@@ -42,6 +42,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from slim_fg.benchmark.config import METHODS
+
 #: Metrics of a cell, in table order.
 METRICS: tuple[str, ...] = (
     "views",
@@ -316,10 +318,8 @@ def summarize(
     """One :class:`CellSummary` per (scene, target, method) present in ``records``.
 
     Ordered by scene and target in order of first appearance, then by method in the order of
-    :data:`slim_fg.benchmark.harness.METHODS` (unknown methods last, by name).
+    :data:`slim_fg.benchmark.config.METHODS` (unknown methods last, by name).
     """
-    from slim_fg.benchmark.harness import METHODS
-
     groups: dict[tuple[str, str, str], list[Mapping[str, Any]]] = {}
     scene_order: dict[str, int] = {}
     target_order: dict[tuple[str, str], int] = {}

@@ -27,7 +27,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from slim_fg.benchmark.harness import METHOD_LABELS, METHODS, load_scene_cached, read_trajectory
+from slim_fg.benchmark.config import METHOD_LABELS, METHODS
 from slim_fg.benchmark.metrics import (
     HIGHER_IS_BETTER,
     METRIC_LABELS,
@@ -36,6 +36,8 @@ from slim_fg.benchmark.metrics import (
     Interval,
     summarize,
 )
+from slim_fg.benchmark.plan import load_scene_cached
+from slim_fg.benchmark.store import read_trajectory
 from slim_fg.io_utils import atomic_write
 
 if TYPE_CHECKING:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from slim_fg.benchmark.harness import METHODS
+from slim_fg.benchmark.config import METHODS
 
 #: Mean views per method (the paper's order of merit, loosely).
 _MEAN_VIEWS: dict[str, float] = {

@@ -84,14 +84,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Handle ``slim-fg bench``."""
-    from slim_fg.benchmark.harness import (
-        BenchmarkConfig,
-        load_callable,
-        parse_methods,
-        parse_targets,
-        run_benchmark,
-        scene_placements,
-    )
+    from slim_fg.benchmark.config import BenchmarkConfig, parse_methods, parse_targets
+    from slim_fg.benchmark.harness import load_callable, run_benchmark
+    from slim_fg.benchmark.plan import scene_placements
     from slim_fg.paths import default_scene_path
     from slim_fg.search.variants import parse_variant
 
