@@ -1,8 +1,9 @@
-"""Small file helpers: atomic writes and transparent gzip reading."""
+"""Small file helpers: atomic writes, transparent gzip reading, file hashes."""
 
 from __future__ import annotations
 
 import gzip
+import hashlib
 import io
 import os
 import tempfile
@@ -55,3 +56,12 @@ def atomic_write(
         except FileNotFoundError:
             pass
         raise
+
+
+def file_sha256(path: str | os.PathLike[str]) -> str:
+    """Hex SHA-256 of a file's bytes as stored, read in 1 MiB blocks (OSError if unreadable)."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()

@@ -17,9 +17,10 @@ ALLOWED: dict[str, set[str]] = {
     "metrics": {"config"},
     "executors": {"config"},
     "synthetic": {"config"},
+    "identity": {"config"},
     "kb_eval": set(),
     "report": {"config", "metrics", "plan", "store"},
-    "harness": {"config", "executors", "metrics", "plan", "report", "store"},
+    "harness": {"config", "executors", "identity", "metrics", "plan", "report", "store"},
 }
 
 

@@ -10,28 +10,37 @@ Three ways to run:
 - ``jobs == 1`` with the process executor: in this process, one after another (no pickling, easy
   to debug).
 - ``executor="process"``: a :class:`concurrent.futures.ProcessPoolExecutor` of ``jobs`` workers
-  started with the ``forkserver`` method (no fork of a parent that holds threads), on POSIX.
+  started with the ``forkserver`` method (no fork of a parent that holds threads), on POSIX,
+  from :func:`slim_fg.workers.worker_pool`: the workers ignore Ctrl-C (the parent handles it and
+  terminates them) and end themselves within a second of the parent's death, even a SIGKILL.
 - ``executor="dask"``: a :class:`dask.distributed.Client` on ``scheduler`` (or on a local cluster
   of ``jobs`` single-threaded worker processes when no address is given); results come back
   through ``dask.distributed.as_completed``. The episode function must be importable on the
-  workers (install slim-fg there).
+  workers (install slim-fg there). A local cluster's worker processes end with the parent (Dask's
+  nanny ties them to it). :func:`check_executor` tests, before any episode, that Dask is
+  installed and that a scheduler address answers (within :data:`CONNECT_TIMEOUT_S`).
 """
 
 from __future__ import annotations
 
 import logging
-import multiprocessing
-import sys
+import socket
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
+
+from slim_fg.benchmark.config import BenchmarkError
+from slim_fg.workers import worker_pool
 
 if TYPE_CHECKING:
     from slim_fg.benchmark.config import BenchmarkConfig, EpisodeFn, EpisodeSpec
 
 logger = logging.getLogger(__name__)
+
+#: Seconds to wait for a Dask scheduler to answer before giving up.
+CONNECT_TIMEOUT_S = 3.0
 
 
 @dataclass(frozen=True)
@@ -85,20 +94,13 @@ def run_serial(specs: Sequence[EpisodeSpec], episode_fn: EpisodeFn) -> Iterator[
             yield EpisodeOutcome(spec, result, None, wall_time_s)
 
 
-def _mp_context() -> Any:
-    if sys.platform != "win32" and "forkserver" in multiprocessing.get_all_start_methods():
-        return multiprocessing.get_context("forkserver")
-    return multiprocessing.get_context("spawn")
-
-
 def run_process_pool(
     specs: Sequence[EpisodeSpec], episode_fn: EpisodeFn, jobs: int
 ) -> Iterator[EpisodeOutcome]:
     """Run the episodes on ``jobs`` local worker processes, yielding as they finish."""
     if not specs:
         return
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(specs)), mp_context=_mp_context())
-    try:
+    with worker_pool(min(jobs, len(specs))) as pool:
         futures: dict[Future, EpisodeSpec] = {
             pool.submit(timed_episode, episode_fn, spec): spec for spec in specs
         }
@@ -110,8 +112,6 @@ def run_process_pool(
             else:
                 result, wall_time_s = future.result()
                 yield EpisodeOutcome(spec, result, None, wall_time_s)
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def run_dask(
@@ -132,14 +132,24 @@ def run_dask(
     from dask.distributed import Client, LocalCluster
     from dask.distributed import as_completed as dask_as_completed
 
+    # Dask logs its own INFO lines (cluster start, every connection); keep them for -v only.
+    verbose = logging.getLogger().getEffectiveLevel() <= logging.INFO
+    logging.getLogger("distributed").setLevel(logging.INFO if verbose else logging.ERROR)
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(
-            n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=jobs,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.INFO if verbose else logging.ERROR,
         )
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+        except (OSError, TimeoutError) as exc:
+            raise BenchmarkError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     try:
         futures = {
             client.submit(timed_episode, episode_fn, spec, pure=False): spec for spec in specs
@@ -156,6 +166,52 @@ def run_dask(
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _host_port(address: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a ``tcp://`` / ``tls://`` (or bare ``host:port``) address, None for
+    other protocols; BenchmarkError if it has no valid port."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in ("tcp", "tls"):
+        return None
+    host, _, port = rest.rstrip("/").rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise BenchmarkError(
+            f"--scheduler {address!r}: expected tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)"
+        )
+    return host.strip("[]"), int(port)
+
+
+def check_executor(config: BenchmarkConfig) -> None:
+    """Before any episode: Dask is importable and a scheduler address accepts a connection.
+
+    Raises :class:`BenchmarkError` (one line) otherwise, within about
+    :data:`CONNECT_TIMEOUT_S` for an address that does not answer.
+    """
+    if config.executor != "dask":
+        return
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError as exc:
+        raise BenchmarkError(
+            f"--executor dask needs dask.distributed ({exc}); pip install 'dask[distributed]'"
+        ) from None
+    if config.scheduler is None:
+        return
+    where = _host_port(config.scheduler)
+    if where is None:
+        return  # another protocol: Client's own timeout applies
+    try:
+        with socket.create_connection(where, timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        reason = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise BenchmarkError(
+            f"cannot reach the Dask scheduler at {config.scheduler} ({reason}); start one "
+            "(`dask scheduler`) or leave --scheduler out for a local cluster"
+        ) from None
 
 
 def run_episodes(

@@ -19,8 +19,8 @@ malformed line is an error naming the file and line.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
-import json
 import logging
 import math
 import os
@@ -39,16 +39,25 @@ from slim_fg.benchmark.config import (
     EpisodeSpec,
     PlacementsFn,
 )
+from slim_fg.benchmark.executors import check_executor
+from slim_fg.benchmark.identity import SweepIdentity, differences, sweep_identity
 from slim_fg.benchmark.metrics import UNSEARCHABLE
-from slim_fg.benchmark.plan import plan_episodes, scene_paths, scene_placements
+from slim_fg.benchmark.plan import check_inputs, plan_episodes, scene_paths, scene_placements
 from slim_fg.benchmark.store import (
+    ARCHIVE_DIR,
+    CONFIG_FILE,
     EPISODES_FILE,
+    LOCK_FILE,
+    TRAJECTORY_DIR,
     EpisodeStore,
+    archive_sweep,
+    check_output_dir,
     jsonable,
+    read_sweep_config,
     sweep_lock,
+    write_sweep_config,
     write_trajectory,
 )
-from slim_fg.io_utils import atomic_write
 
 logger = logging.getLogger(__name__)
 
@@ -191,6 +200,8 @@ class BenchmarkResult:
     records : the records of the planned episodes found in ``episodes.jsonl`` after the run.
     wall_time_s : wall time of the run [s].
     outputs : report files written.
+    config_hash : the sweep's configuration hash (:mod:`slim_fg.benchmark.identity`).
+    archived : where ``force_new`` moved the previous sweep's files (None: nothing moved).
     """
 
     out_dir: Path
@@ -201,6 +212,8 @@ class BenchmarkResult:
     records: tuple[dict, ...] = ()
     wall_time_s: float = 0.0
     outputs: tuple[Path, ...] = ()
+    config_hash: str = ""
+    archived: Path | None = None
 
     @property
     def complete(self) -> bool:
@@ -216,8 +229,14 @@ def run_benchmark(
     n_placements: PlacementsFn = scene_placements,
     progress: bool | None = None,
     report: bool = True,
+    force_new: bool = False,
 ) -> BenchmarkResult:
     """Run every episode of ``config`` not yet in ``out_dir/episodes.jsonl``, then report.
+
+    Everything is checked before the first episode (the output folder, the KB, the scenes, the
+    targets, the variant, the executor; see :func:`slim_fg.benchmark.plan.check_inputs`), and a
+    folder that holds episodes of another configuration is refused (see
+    :mod:`slim_fg.benchmark.identity`); a failed check leaves nothing behind.
 
     Parameters
     ----------
@@ -229,36 +248,59 @@ def run_benchmark(
         placements of the scene file, :func:`scene_placements`).
     progress : show a tqdm bar on stderr; None shows it only when stderr is a terminal.
     report : write tables and figures (:func:`slim_fg.benchmark.report.write_report`).
+    force_new : start afresh: move a previous sweep's files in ``out_dir`` to
+        ``out_dir/archive/<UTC time>-<config hash>/`` (nothing is deleted) instead of resuming.
 
     Returns
     -------
     BenchmarkResult. Episodes that raised are listed in ``failed`` and not recorded.
+
+    Raises
+    ------
+    BenchmarkError
+        For an invalid input or output folder, or a folder holding another configuration's
+        episodes (the message says what differs and how to start a new folder).
     """
     started = time.perf_counter()
     out = Path(out_dir)
+    check_output_dir(out)
     specs = plan_episodes(config, n_placements)
     function = episode_fn if episode_fn is not None else default_episode_fn()
+    check_inputs(config, scenes=episode_fn is None)
+    identity = sweep_identity(config, function, n_placements)
+    check_executor(config)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    with sweep_lock(out):
-        with atomic_write(out / "config.json") as handle:
-            json.dump({"slim_fg_version": __version__, **config.to_json()}, handle, indent=2)
-        store = EpisodeStore(out / EPISODES_FILE)
-        done = store.load(repair=True)
-        todo = [spec for spec in specs if spec.key not in done]
-        n_skipped = len(specs) - len(todo)
-        if n_skipped:
-            logger.info("%s: %d of %d episodes already done", store.path, n_skipped, len(specs))
-        extra = len(set(done) - {spec.key for spec in specs})
-        if extra:
-            logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
-        show = sys.stderr.isatty() if progress is None else progress
-        failed = _run_and_record(todo, function, config, store, done, len(specs), show)
-        records = tuple(done[spec.key] for spec in specs if spec.key in done)
-        outputs: tuple[Path, ...] = ()
-        if report and records:
-            from slim_fg.benchmark.report import write_report
+    try:
+        with sweep_lock(out):
+            store = EpisodeStore(out / EPISODES_FILE)
+            done, identity, archived = open_sweep(out, store, identity, force_new)
+            write_sweep_config(
+                out, {"slim_fg_version": __version__, **config.to_json(), **identity.to_json()}
+            )
+            todo = [spec for spec in specs if spec.key not in done]
+            n_skipped = len(specs) - len(todo)
+            if n_skipped:
+                logger.info(
+                    "%s: %d of %d episodes already done", store.path, n_skipped, len(specs)
+                )
+            extra = len(set(done) - {spec.key for spec in specs})
+            if extra:
+                logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
+            show = sys.stderr.isatty() if progress is None else progress
+            failed = _run_and_record(
+                todo, function, config, store, done, len(specs), show, identity
+            )
+            records = tuple(done[spec.key] for spec in specs if spec.key in done)
+            outputs: tuple[Path, ...] = ()
+            if report and records:
+                from slim_fg.benchmark.report import write_report
 
-            outputs = tuple(write_report(records, out, scene_paths=scene_paths(specs)))
+                outputs = tuple(write_report(records, out, scene_paths=scene_paths(specs)))
+    except BaseException:
+        if created:
+            _remove_if_unused(out)
+        raise
     return BenchmarkResult(
         out_dir=out,
         n_planned=len(specs),
@@ -268,7 +310,75 @@ def run_benchmark(
         records=records,
         wall_time_s=time.perf_counter() - started,
         outputs=outputs,
+        config_hash=identity.config_hash,
+        archived=archived,
     )
+
+
+def open_sweep(
+    out: Path, store: EpisodeStore, identity: SweepIdentity, force_new: bool
+) -> tuple[dict[str, dict], SweepIdentity, Path | None]:
+    """The records already in ``out`` that this run may keep, the identity to store, and the
+    archive folder (``force_new``) or None.
+
+    Raises BenchmarkError if ``out`` holds episodes of another configuration, or episodes
+    without a configuration hash (written by slim-fg 0.x before hashes; they cannot be
+    checked), unless ``force_new``.
+    """
+    stored = read_sweep_config(out)
+    if force_new:
+        old = SweepIdentity.from_json(stored) if stored is not None else None
+        archived = archive_sweep(out, old.config_hash if old is not None else "unhashed")
+        if archived is not None:
+            logger.info("moved the previous sweep in %s to %s", out, archived)
+        return {}, identity, archived
+    done = store.load(repair=True)
+    if not done:
+        return done, identity, None
+    old = SweepIdentity.from_json(stored) if stored is not None else None
+    how = (
+        f"to keep them, rerun with the settings stored in {out / CONFIG_FILE}; otherwise give a "
+        f"new --out folder, or add --force-new to move them to {out / ARCHIVE_DIR}/ and start "
+        "afresh"
+    )
+    if old is None:
+        raise BenchmarkError(
+            f"{out} holds {len(done)} episodes recorded without a configuration hash (by an older "
+            f"slim-fg), so they cannot be checked against this run; give a new --out folder, or "
+            f"add --force-new to move them to {out / ARCHIVE_DIR}/ and start afresh"
+        )
+    changes = differences(old, identity)
+    if changes:
+        raise BenchmarkError(
+            f"{out} holds {len(done)} episodes of another configuration ({'; '.join(changes)}); "
+            + how
+        )
+    merged = old.merged(identity)
+    stray = [
+        key
+        for key, record in done.items()
+        if record.get("config_hash") != identity.config_hash
+        or record.get("scene_sha256") != merged.scene_sha256(str(record.get("scene")))
+    ]
+    if stray:
+        raise BenchmarkError(
+            f"{store.path}: {len(stray)} of {len(done)} episodes (e.g. {stray[0]}) carry another "
+            f"configuration hash or scene hash than {out / CONFIG_FILE}; " + how
+        )
+    return done, merged, None
+
+
+def _remove_if_unused(out: Path) -> None:
+    """Remove the folder this run created if no episode was recorded in it."""
+    if (out / EPISODES_FILE).exists():
+        return
+    for name in (LOCK_FILE, CONFIG_FILE):
+        with contextlib.suppress(FileNotFoundError):
+            (out / name).unlink()
+    with contextlib.suppress(OSError):
+        (out / TRAJECTORY_DIR).rmdir()
+    with contextlib.suppress(OSError):
+        out.rmdir()
 
 
 def _run_and_record(
@@ -279,6 +389,7 @@ def _run_and_record(
     done: dict[str, dict],
     n_total: int,
     show_progress: bool,
+    identity: SweepIdentity,
 ) -> dict[str, str]:
     """Run ``todo``; append each good result to ``store`` and ``done`` as it arrives.
 
@@ -307,6 +418,10 @@ def _run_and_record(
                 continue
             try:
                 record = make_record(spec, outcome.result, outcome.wall_time_s)
+                record.update(
+                    config_hash=identity.config_hash,
+                    scene_sha256=identity.scene_sha256(spec.scene),
+                )
             except BenchmarkError as exc:
                 failed[spec.key] = str(exc)
                 logger.error("%s", exc)

@@ -1,4 +1,5 @@
-"""The plan of a sweep: its episodes, in order, with the scene's placements for each trial.
+"""The plan of a sweep: its episodes, in order, with the scene's placements for each trial, and
+the check of its inputs (:func:`check_inputs`) that runs before the first episode.
 
 Imports nothing of the benchmark package but :mod:`slim_fg.benchmark.config`.
 """
@@ -19,8 +20,10 @@ from slim_fg.benchmark.config import (
     EpisodeSpec,
     PlacementsFn,
     episode_seed,
+    parse_targets,
     scene_label,
 )
+from slim_fg.errors import SlimError
 
 logger = logging.getLogger(__name__)
 
@@ -53,6 +56,10 @@ def scene_placements(scene_path: str, target: str) -> tuple[int, ...]:
     except ImportError:
         logger.warning("slim_fg.scene.scene_file is not available; assuming 1 placement")
         return (0,)
+    except SlimError:
+        raise
+    except (OSError, ValueError) as exc:  # a loader message without the file's name
+        raise _input_error("scene", scene_path, exc) from None
     try:
         placements = scene.target(target).placements
     except KeyError:
@@ -135,3 +142,38 @@ def plan_episodes(
 def scene_paths(specs: Iterable[EpisodeSpec]) -> dict[str, str]:
     """``{scene label: scene path}`` of a plan."""
     return {spec.scene: spec.scene_path for spec in specs}
+
+
+def _input_error(what: str, path: str, exc: BaseException) -> BenchmarkError:
+    message = str(exc) if not isinstance(exc, OSError) else (exc.strerror or str(exc))
+    if path not in message:
+        message = f"{what} {path}: {message}"
+    return BenchmarkError(message)
+
+
+def check_inputs(config: BenchmarkConfig, scenes: bool = True) -> None:
+    """Check every input of ``config`` before the first episode, so a sweep never stops halfway
+    for a file the user named: the knowledge base loads, the targets are object classes of
+    the vocabulary and, with ``scenes`` (the real episode function; a test's episode function
+    may not read them), every scene file loads and has each target with a searchable placement.
+
+    Raises :class:`BenchmarkError` (or the loaders' own :class:`~slim_fg.errors.SlimError`) with
+    a one-line message naming the file.
+    """
+    if config.kb_path is not None:
+        from slim_fg.knowledge_base import load_knowledge_base
+
+        kb = Path(config.kb_path)
+        if not kb.is_file():
+            state = "is not a file" if kb.exists() else "not found"
+            raise BenchmarkError(f"knowledge base {kb}: {state}")
+        try:
+            load_knowledge_base(kb)
+        except (SlimError, OSError, ValueError) as exc:
+            raise _input_error("knowledge base", str(kb), exc) from None
+    parse_targets(config.targets)
+    if not scenes:
+        return
+    for path in config.scenes:
+        for target in config.targets:
+            scene_placements(path, target)

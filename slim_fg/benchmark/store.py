@@ -1,7 +1,9 @@
-"""The episode store of a sweep folder: ``episodes.jsonl``, trajectories, the folder lock.
+"""The episode store of a sweep folder: ``episodes.jsonl``, trajectories, ``config.json``, the lock.
 
-Only the parent process writes here (workers return results). Imports nothing of the benchmark
-package but :mod:`slim_fg.benchmark.config`.
+Only the parent process writes here (workers return results). ``config.json`` holds the sweep's
+settings and its identity (:mod:`slim_fg.benchmark.identity`); ``--force-new`` moves an old
+sweep's files into ``archive/`` (:func:`archive_sweep`). Imports nothing of the benchmark package
+but :mod:`slim_fg.benchmark.config`.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ import contextlib
 import json
 import logging
 import os
+import tempfile
+import time
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -24,6 +28,8 @@ logger = logging.getLogger(__name__)
 EPISODES_FILE = "episodes.jsonl"
 LOCK_FILE = ".lock"
 TRAJECTORY_DIR = "trajectories"
+CONFIG_FILE = "config.json"
+ARCHIVE_DIR = "archive"
 
 
 def jsonable(value: Any) -> Any:
@@ -184,3 +190,93 @@ def sweep_lock(out_dir: Path) -> Iterator[None]:
             fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
 
 
+
+# --- the folder --------------------------------------------------------------------------------
+
+
+def check_output_dir(out_dir: str | os.PathLike[str]) -> None:
+    """Check that ``out_dir`` can hold a sweep, creating nothing: an existing folder must be
+    writable, a missing one must have a writable folder as its nearest existing parent.
+
+    Raises :class:`BenchmarkError` naming the path otherwise. (A temporary file is made and
+    removed to test writing, so a read-only file system is caught even for root.)
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise BenchmarkError(f"--out {out}: exists and is not a folder")
+    probe = out
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise BenchmarkError(f"--out {out}: cannot create it, {probe} is not a folder")
+    try:
+        fd, name = tempfile.mkstemp(prefix=".slim-fg-probe.", dir=probe)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        where = "" if probe == out else f" (in {probe})"
+        raise BenchmarkError(
+            f"--out {out}: cannot write there{where}: {exc.strerror or exc}"
+        ) from None
+    for name in (EPISODES_FILE, CONFIG_FILE):
+        if (out / name).exists() and not (out / name).is_file():
+            raise BenchmarkError(f"--out {out}: {out / name} is not a file")
+
+
+def read_sweep_config(out_dir: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """The folder's ``config.json`` (None if there is none; BenchmarkError if unreadable)."""
+    path = Path(out_dir) / CONFIG_FILE
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise BenchmarkError(
+            f"{path}: cannot read the sweep's configuration ({exc}); move the folder aside or "
+            "use --force-new"
+        ) from None
+    if not isinstance(data, dict):
+        raise BenchmarkError(f"{path}: not a sweep configuration (expected a JSON object)")
+    return data
+
+
+def write_sweep_config(out_dir: str | os.PathLike[str], payload: Mapping[str, Any]) -> Path:
+    """Write ``config.json`` atomically (NaN and infinity refused)."""
+    path = Path(out_dir) / CONFIG_FILE
+    with atomic_write(path) as handle:
+        json.dump(jsonable(payload), handle, indent=2, allow_nan=False)
+        handle.write("\n")
+    return path
+
+
+def sweep_files(out_dir: str | os.PathLike[str]) -> list[Path]:
+    """The files and folders a sweep wrote into ``out_dir`` (that exist), in name order."""
+    out = Path(out_dir)
+    names = {EPISODES_FILE, CONFIG_FILE, TRAJECTORY_DIR, "table.md", "table.csv"}
+    found = [out / n for n in names if (out / n).exists()]
+    found += [p for p in out.glob("*.png") if p.name.startswith(("paths", "metrics"))]
+    return sorted(found)
+
+
+def archive_sweep(out_dir: str | os.PathLike[str], tag: str) -> Path | None:
+    """Move the sweep's files into ``out_dir/archive/<UTC time>-<tag>/`` (for ``--force-new``).
+
+    Nothing is deleted; other files in ``out_dir`` stay. Returns the archive folder, or None if
+    there was nothing to move.
+    """
+    out = Path(out_dir)
+    files = sweep_files(out)
+    if not files:
+        return None
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    target = out / ARCHIVE_DIR / f"{stamp}-{tag}"
+    suffix = 1
+    while target.exists():
+        suffix += 1
+        target = out / ARCHIVE_DIR / f"{stamp}-{tag}-{suffix}"
+    target.mkdir(parents=True)
+    for path in files:
+        os.replace(path, target / path.name)
+    return target

@@ -1,7 +1,8 @@
 """``slim-fg bench``: the paper's Table I benchmark over scenes x targets x methods x trials.
 
 Exit codes: 0 every planned episode is recorded; 1 some episodes raised (they are not recorded;
-rerunning the same command retries only them); 2 bad arguments or input files.
+rerunning the same command retries only them); 2 bad arguments or input files, or an ``--out``
+folder that holds episodes of another configuration (nothing is run); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -22,9 +23,12 @@ def register(subparsers: Any) -> None:
         description=(
             "Run every (scene, target, method, trial) search episode in parallel, appending each "
             "result to OUT/episodes.jsonl as it finishes (a rerun with the same OUT skips the "
-            "finished ones), then write OUT/table.md, OUT/table.csv, OUT/paths.png and "
-            "OUT/metrics.png. Trial k uses target placement k mod n_placements and a seed "
-            "derived from --seed, the scene, the target and k (the same for every method)."
+            "finished ones, if OUT/config.json shows the same configuration), then write "
+            "OUT/table.md, OUT/table.csv, OUT/paths.png and OUT/metrics.png. Trial k uses "
+            "target placement k mod n_placements and a seed derived from --seed, the scene, the "
+            "target and k (the same for every method). Every input and OUT are checked before "
+            "the first episode. Exit status: 0 all episodes recorded, 1 some failed (rerun to "
+            "retry them), 2 bad input or an OUT of another configuration, 130 interrupted."
         ),
     )
     parser.add_argument(
@@ -76,6 +80,13 @@ def register(subparsers: Any) -> None:
         "(docs/search.md; default: ours)",
     )
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    parser.add_argument(
+        "--force-new",
+        action="store_true",
+        help="start afresh in DIR: move a previous sweep's files there to DIR/archive/<time>-<hash>/ "
+        "(nothing is deleted) instead of resuming it. Without it a rerun resumes, and one with "
+        "another configuration (seed, KB, variant, scene files, slim-fg version) is refused",
+    )
     # For tests and dry runs: the episode / placements functions as "module:function".
     parser.add_argument("--episode-fn", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--placements-fn", default=None, help=argparse.SUPPRESS)
@@ -105,7 +116,11 @@ def run(args: argparse.Namespace) -> int:
     )
     episode_fn = load_callable(args.episode_fn) if args.episode_fn else None
     placements = load_callable(args.placements_fn) if args.placements_fn else scene_placements
-    result = run_benchmark(config, args.out, episode_fn=episode_fn, n_placements=placements)
+    result = run_benchmark(
+        config, args.out, episode_fn=episode_fn, n_placements=placements, force_new=args.force_new
+    )
+    if result.archived is not None:
+        print(f"moved the previous sweep to {result.archived}")
     print(
         f"{len(result.records)} of {result.n_planned} episodes recorded "
         f"({result.n_run} run now, {result.n_skipped} already done) in {result.wall_time_s:.1f} s"

@@ -56,6 +56,7 @@ from slim_fg.knowledge_base.sources import DEFAULT_WEIGHTS, SOURCE_OF_FORMAT, So
 from slim_fg.knowledge_base.store import KnowledgeBase, tool_version
 from slim_fg.paths import knowledge_dir
 from slim_fg.vocabulary import Vocabulary, load_vocabulary
+from slim_fg.workers import guarded_pool, terminate_pool
 
 #: Records per mining chunk (fixed, so that chunking never depends on ``jobs``).
 CHUNK_RECORDS = 16384
@@ -247,12 +248,7 @@ def build_knowledge_base(
     pool: ProcessPoolExecutor | None = None
     try:
         if jobs > 1:
-            pool = ProcessPoolExecutor(
-                max_workers=jobs,
-                mp_context=_mp_context(),
-                initializer=_init_worker,
-                initargs=(matcher, vocab),
-            )
+            pool = guarded_pool(jobs, _init_worker, (matcher, vocab), _mp_context())
         for reader in readers:
             try:
                 mined = _mine_reader(reader, matcher, vocab, pool, jobs, progress)
@@ -272,6 +268,11 @@ def build_knowledge_base(
             if reader.kind == "placements":
                 info["unmapped"] = {k: _plain(v) for k, v in sorted(mined.unmapped.items())}
             corpus_info.append(info)
+    except BaseException:
+        if pool is not None:  # an error or Ctrl-C: end the workers now, do not wait for them
+            terminate_pool(pool)
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)

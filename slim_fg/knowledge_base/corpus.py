@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import csv
 import gzip
-import hashlib
 import json
 import math
 import zlib
@@ -34,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Literal
 
+from slim_fg import io_utils
 from slim_fg.errors import CorpusError
 from slim_fg.knowledge_base.procthor import (
     PlacementRecord,
@@ -218,14 +218,10 @@ def detect_format(path: str | Path, text_column: str | None = None) -> str:
 
 def file_sha256(path: str | Path) -> str:
     """SHA-256 of the file's bytes as stored (compressed bytes for ``.gz``)."""
-    digest = hashlib.sha256()
     try:
-        with open(path, "rb") as handle:
-            for block in iter(lambda: handle.read(1 << 20), b""):
-                digest.update(block)
+        return io_utils.file_sha256(path)
     except OSError as exc:
         raise CorpusError(f"{path}: cannot read corpus ({exc.strerror or exc})") from exc
-    return digest.hexdigest()
 
 
 class CorpusReader:
