@@ -137,3 +137,18 @@ def test_an_unreachable_dask_scheduler_fails_fast(scene_file, tmp_path, capsys):
     assert main(fake_args(scene_file, out, "--executor", "dask", "--scheduler", "tcp://host")) == 2
     assert "expected tcp://HOST:PORT" in one_line_error(capsys)
     assert not out.exists()
+
+
+def test_a_port_that_accepts_but_never_answers_fails_within_seconds(scene_file, tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    with socket.socket() as silent:
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        address = f"tcp://127.0.0.1:{silent.getsockname()[1]}"
+        started = time.perf_counter()
+        argv = fake_args(scene_file, tmp_path / "out", "--executor", "dask", "--scheduler", address)
+        assert main(argv) == 2
+        assert time.perf_counter() - started < 8.0  # Dask alone would wait for ever
+    assert "no answer within 3 s" in one_line_error(capsys)
+    assert not (tmp_path / "out").exists()
+

@@ -192,3 +192,31 @@ def test_an_interrupted_sweep_resumed_gives_the_table_of_a_straight_run(scene_fi
     assert main(args(scene_file, resumed, trials="3")) == 0
     for name in ("table.md", "table.csv"):
         assert (resumed / name).read_bytes() == (straight / name).read_bytes(), name
+
+
+def test_compare_runs_reads_old_and_new_folders_and_refuses_mixed_ones(scene_file, tmp_path):
+    new, old, mixed = tmp_path / "new", tmp_path / "old", tmp_path / "mixed"
+    assert main(args(scene_file, new)) == 0
+    lines = (new / "episodes.jsonl").read_text().splitlines()
+    records = [json.loads(line) for line in lines]
+    for folder, changed in (
+        (old, [{k: v for k, v in r.items() if k != "config_hash"} for r in records]),
+        (mixed, [records[0], *({**r, "config_hash": "f" * 16} for r in records[1:])]),
+    ):
+        folder.mkdir()
+        (folder / "episodes.jsonl").write_text("".join(json.dumps(r) + "\n" for r in changed))
+
+    def compare(*runs: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, str(REPO / "tools" / "compare_runs.py"), *runs],
+            env={**os.environ, "PYTHONPATH": str(REPO)},
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+
+    both = compare(f"new={new}", f"old={old}")
+    assert both.returncode == 0, both.stderr
+    assert "| new | uds |" in both.stdout and "| old | uds |" in both.stdout
+    refused = compare(f"mixed={mixed}")
+    assert refused.returncode == 2 and "records of 2 configurations" in refused.stderr

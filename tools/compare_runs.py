@@ -5,7 +5,9 @@ Usage::
     python tools/compare_runs.py LABEL=RUN_DIR [LABEL=RUN_DIR ...] [--method ihs-unknown]
         [--metrics success_rate,views,spl] [--unobservable]
 
-Each RUN_DIR is a ``slim-fg bench --out`` folder (its ``episodes.jsonl``). Prints one markdown row
+Each RUN_DIR is a ``slim-fg bench --out`` folder (its ``episodes.jsonl``; older folders, whose
+records carry no ``config_hash``, are read as they are; a folder whose records carry more than
+one hash mixes configurations and is refused). Prints one markdown row
 per run label and one column group per (scene, target): success rate, mean views and mean SPL of
 the chosen method (or of every method, one row each, without ``--method``). ``--unobservable``
 adds, per run, the mean target mass that no reachable pose could see after the first view.
@@ -49,6 +51,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"compare_runs: {path}: no episodes file", file=sys.stderr)
             return 2
         records = load_records(path)
+        hashes = {r["config_hash"] for r in records if "config_hash" in r}
+        if len(hashes) > 1:
+            print(
+                f"compare_runs: {path}: records of {len(hashes)} configurations "
+                f"({', '.join(sorted(hashes))}); compare folders of one configuration each",
+                file=sys.stderr,
+            )
+            return 2
         if args.method:
             records = [r for r in records if r["method"] == args.method]
         methods = sorted({r["method"] for r in records})

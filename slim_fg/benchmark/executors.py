@@ -18,16 +18,18 @@ Three ways to run:
   through ``dask.distributed.as_completed``. The episode function must be importable on the
   workers (install slim-fg there). A local cluster's worker processes end with the parent (Dask's
   nanny ties them to it). :func:`check_executor` tests, before any episode, that Dask is
-  installed and that a scheduler address answers (within :data:`CONNECT_TIMEOUT_S`).
+  installed and that a scheduler address answers Dask's handshake (within
+:data:`CONNECT_TIMEOUT_S`).
 """
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import socket
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Future, as_completed
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -129,6 +131,7 @@ def run_dask(
     """
     if not specs:
         return
+    import dask.config
     from dask.distributed import Client, LocalCluster
     from dask.distributed import as_completed as dask_as_completed
 
@@ -146,10 +149,16 @@ def run_dask(
         )
         client = Client(cluster)
     else:
-        try:
-            client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-        except (OSError, TimeoutError) as exc:
-            raise BenchmarkError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+        timeout = f"{CONNECT_TIMEOUT_S}s"
+        try:  # the comm timeout bounds the handshake too (a port that accepts, then is silent)
+            with dask.config.set({"distributed.comm.timeouts.connect": timeout}):
+                client = Client(scheduler, timeout=timeout)
+        except Exception as exc:  # refused, timed out, or something else answered
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())
+            raise BenchmarkError(
+                f"cannot connect to the Dask scheduler at {scheduler} "
+                f"({reason if len(reason) <= 120 else reason[:117] + '...'})"
+            ) from None
     try:
         futures = {
             client.submit(timed_episode, episode_fn, spec, pure=False): spec for spec in specs
@@ -201,17 +210,33 @@ def check_executor(config: BenchmarkConfig) -> None:
     if config.scheduler is None:
         return
     where = _host_port(config.scheduler)
-    if where is None:
-        return  # another protocol: Client's own timeout applies
     try:
-        with socket.create_connection(where, timeout=CONNECT_TIMEOUT_S):
-            pass
-    except OSError as exc:
-        reason = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        if where is not None:  # a refused port fails at once, without Dask's retries
+            with socket.create_connection(where, timeout=CONNECT_TIMEOUT_S):
+                pass
+        # Dask's own handshake, which Dask does not time out (a port that accepts, then is
+        # silent, would hang the Client), run in a thread so a caller's event loop is no matter.
+        with ThreadPoolExecutor(1) as thread:
+            thread.submit(asyncio.run, _handshake(config.scheduler)).result()
+    except Exception as exc:
+        if isinstance(exc, TimeoutError):
+            reason = f"no answer within {CONNECT_TIMEOUT_S:g} s"
+        elif isinstance(exc, OSError) and exc.strerror:
+            reason = exc.strerror
+        else:
+            reason = " ".join(f"{type(exc).__name__}: {exc}".split())[:120]
         raise BenchmarkError(
             f"cannot reach the Dask scheduler at {config.scheduler} ({reason}); start one "
             "(`dask scheduler`) or leave --scheduler out for a local cluster"
         ) from None
+
+
+async def _handshake(address: str) -> None:
+    """Open and close one Dask comm to ``address`` within :data:`CONNECT_TIMEOUT_S`."""
+    from distributed.comm import connect
+
+    comm = await asyncio.wait_for(connect(address, timeout=CONNECT_TIMEOUT_S), CONNECT_TIMEOUT_S)
+    await comm.close()
 
 
 def run_episodes(

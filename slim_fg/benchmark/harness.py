@@ -11,10 +11,13 @@ pose; trial ``k`` puts the target at placement ``k mod n_placements`` (each targ
 possible locations) and runs with a seed derived from ``(seed, scene, target, trial)`` only, so
 every method sees exactly the same trial conditions.
 
-Resume semantics: each record carries an episode key ``scene__target__method__tNNN``. A rerun
-with the same ``DIR`` reads the file, skips every key it holds and runs the rest. A last line cut
-short by a kill is dropped (and the file truncated back to its last complete line); any other
-malformed line is an error naming the file and line.
+Resume semantics: each record carries an episode key ``scene__target__method__tNNN`` and the
+sweep's ``config_hash`` (:mod:`slim_fg.benchmark.identity`). A rerun with the same ``DIR`` and
+the same identity reads the file, skips every key it holds and runs the rest; another identity,
+or records without or with another hash, are refused (:func:`open_sweep`) unless ``force_new``
+moves the old sweep into ``DIR/archive/``. A last line cut short by a kill is dropped (and the
+file truncated back to its last complete line); any other malformed line is an error naming the
+file and line. Every input is checked before the first episode.
 """
 
 from __future__ import annotations
