@@ -52,6 +52,8 @@ def test_a_rerun_with_another_configuration_is_refused(
 ):
     out = tmp_path / "run"
     assert main(args(scene_file, out)) == 0
+    with open(out / "episodes.jsonl", "ab") as handle:  # a write cut short: left as it is
+        handle.write(b'{"key": "tiny__cup__uds__t0')
     before = snapshot(out)
     capsys.readouterr()
     assert main(args(scene_file, out, *change)) == 2
@@ -141,6 +143,29 @@ def test_identity_ignores_the_plan_and_names_what_differs(scene_file, tmp_path):
     stored = SweepIdentity.from_json(json.loads(json.dumps(a.to_json())))
     assert stored is not None and stored.config_hash == a.config_hash
     assert SweepIdentity.from_json({"seed": 0}) is None
+
+
+def test_the_hash_is_the_same_in_every_process_and_differs_for_every_variant(scene_file):
+    from slim_fg.search.variants import ABLATIONS
+
+    hashes = {
+        v: sweep_identity(BenchmarkConfig(scenes=(scene_file,), variant=v)).config_hash
+        for v in ABLATIONS
+    }
+    assert len(set(hashes.values())) == len(hashes)  # every variant changes some setting
+    code = (
+        "import sys; from slim_fg.benchmark import BenchmarkConfig; "
+        "from slim_fg.benchmark.identity import sweep_identity; "
+        "print(sweep_identity(BenchmarkConfig(scenes=(sys.argv[1],), variant='paper')).config_hash)"
+    )
+    other = subprocess.run(
+        [sys.executable, "-c", code, scene_file],
+        env={**os.environ, "PYTHONPATH": str(REPO)},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert other.stdout.strip() == hashes["paper"]  # no addresses or salted hashes inside
 
 
 def test_a_tampered_record_is_refused(scene_file, tmp_path):

@@ -122,10 +122,22 @@ def assert_interrupted(proc: subprocess.Popen, command: str) -> None:
     assert_all_end(tree, within_s=5.0)
 
 
-def test_ctrl_c_during_bench_prints_one_line_and_exits_130(tmp_path):
-    proc, pids = start(bench_argv(tmp_path), tmp_path)
+@pytest.mark.parametrize(
+    "how",
+    [
+        ("--executor", "process"),
+        ("--jobs", "1"),
+        pytest.param(("--executor", "dask"), marks=pytest.mark.slow),
+    ],
+    ids=["process", "serial", "dask"],
+)
+def test_ctrl_c_during_bench_prints_one_line_and_exits_130(tmp_path, how):
+    if "dask" in how:
+        pytest.importorskip("dask.distributed")
+    proc, pids = start(bench_argv(tmp_path, *how), tmp_path)
+    started = 1 if "1" in how else 2
     try:
-        wait_for(lambda: len(list(pids.iterdir())) >= 2, 60.0, proc)
+        wait_for(lambda: len(list(pids.iterdir())) >= started, 60.0, proc)
         assert_interrupted(proc, "bench")
         assert not (tmp_path / "out").exists()  # nothing recorded: nothing left behind
     finally:

@@ -29,7 +29,7 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -335,9 +335,10 @@ def open_sweep(
         if archived is not None:
             logger.info("moved the previous sweep in %s to %s", out, archived)
         return {}, identity, archived
-    done = store.load(repair=True)
+    with _quiet("slim_fg.benchmark.store"):  # its warnings come once, with the repair below
+        done = store.load(repair=False)  # a refused run changes nothing, not even a cut line
     if not done:
-        return done, identity, None
+        return store.load(repair=True), identity, None
     old = SweepIdentity.from_json(stored) if stored is not None else None
     how = (
         f"to keep them, rerun with the settings stored in {out / CONFIG_FILE}; otherwise give a "
@@ -368,20 +369,32 @@ def open_sweep(
             f"{store.path}: {len(stray)} of {len(done)} episodes (e.g. {stray[0]}) carry another "
             f"configuration hash or scene hash than {out / CONFIG_FILE}; " + how
         )
-    return done, merged, None
+    return store.load(repair=True), merged, None
+
+
+@contextlib.contextmanager
+def _quiet(logger_name: str) -> Iterator[None]:
+    """Hold back the warnings of ``logger_name`` for a while."""
+    quieted = logging.getLogger(logger_name)
+    level = quieted.level
+    quieted.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        quieted.setLevel(level)
 
 
 def _remove_if_unused(out: Path) -> None:
-    """Remove the folder this run created if no episode was recorded in it."""
+    """Remove the folder this run created if no episode was recorded in it (a trajectory is
+    written just before its record, so one may be there without it)."""
     if (out / EPISODES_FILE).exists():
         return
-    for name in (LOCK_FILE, CONFIG_FILE):
+    for path in [out / LOCK_FILE, out / CONFIG_FILE, *(out / TRAJECTORY_DIR).glob("*.json")]:
         with contextlib.suppress(FileNotFoundError):
-            (out / name).unlink()
-    with contextlib.suppress(OSError):
-        (out / TRAJECTORY_DIR).rmdir()
-    with contextlib.suppress(OSError):
-        out.rmdir()
+            path.unlink()
+    for folder in (out / TRAJECTORY_DIR, out):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def _run_and_record(
