@@ -145,22 +145,41 @@ def test_ctrl_c_during_bench_prints_one_line_and_exits_130(tmp_path, how):
             proc.kill()
 
 
-def test_ctrl_c_during_kb_build_with_two_jobs(tmp_path):
+def start_kb_build(tmp_path: Path) -> subprocess.Popen:
+    """``kb build --jobs 2`` on a corpus of ~10 s of mining, once its 2 workers are mining."""
     rng = random.Random(0)
     words = ["cup", "table", "laptop", "desk", "sofa", "kitchen", "sink", "fridge", "bed"]
     corpus = tmp_path / "captions.txt"
     with open(corpus, "w") as handle:
-        for _ in range(300_000):  # ~10 s of mining on 2 workers: Ctrl-C lands mid-build
+        for _ in range(300_000):
             a, b, c = rng.choice(words), rng.choice(words), rng.choice(words)
             handle.write(f"a {a} on the {b} next to the {c}\n")
     out = tmp_path / "kb.json"
     argv = ["kb", "build", "--jobs", "2", "--format", "text", str(corpus), "--out", str(out)]
     proc, _ = start(argv, tmp_path)
+    wait_for(lambda: len(descendants(proc.pid)) >= 2, 60.0, proc)
+    time.sleep(1.0)
+    return proc
+
+
+def test_ctrl_c_during_kb_build_with_two_jobs(tmp_path):
+    proc = start_kb_build(tmp_path)
     try:
-        wait_for(lambda: len(descendants(proc.pid)) >= 2, 60.0, proc)
-        time.sleep(1.0)  # the workers are mining
         assert_interrupted(proc, "kb")
         assert list(tmp_path.glob("*.json")) == [] and list(tmp_path.glob(".kb.json*")) == []
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_kb_build_workers_die_with_a_sigkilled_parent(tmp_path):
+    proc = start_kb_build(tmp_path)
+    tree = descendants(proc.pid)
+    try:
+        proc.kill()
+        proc.wait()
+        assert_all_end(tree, within_s=5.0)
+    finally:
+        for pid in tree:
+            if running(pid):
+                os.kill(pid, signal.SIGKILL)
