@@ -152,3 +152,16 @@ def test_a_port_that_accepts_but_never_answers_fails_within_seconds(scene_file, 
     assert "no answer within 3 s" in one_line_error(capsys)
     assert not (tmp_path / "out").exists()
 
+
+
+def test_an_output_folder_that_cannot_be_written(scene_file, tmp_path, capsys, monkeypatch):
+    import slim_fg.benchmark.store as store
+
+    def read_only(*args, **kwargs):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(store.tempfile, "mkstemp", read_only)  # root ignores chmod; EROFS does not
+    assert main(fake_args(scene_file, tmp_path / "new" / "out")) == 2
+    line = one_line_error(capsys)
+    assert "cannot write there (in " in line and "Read-only file system" in line
+    assert not (tmp_path / "new").exists()
