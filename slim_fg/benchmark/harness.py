@@ -1,6 +1,6 @@
-"""Benchmark harness: plan (scene, target, method, trial) episodes, run them, keep every result.
+"""Benchmark harness: run the (scene, target, method, trial) episodes of a plan, keep every result.
 
-Input: a :class:`BenchmarkConfig` (scenes, targets, methods, trials, seed, executor) and an
+Input: a :class:`~slim_fg.benchmark.config.BenchmarkConfig` (scenes, targets, methods, trials, seed, executor) and an
 episode function with the signature of :func:`slim_fg.search.episode.run_episode`.
 Output: ``DIR/episodes.jsonl`` (one JSON object per finished episode, appended and fsynced by the
 parent process at once), ``DIR/trajectories/<key>.json`` for trial 0, and the report files of
@@ -11,394 +11,64 @@ pose; trial ``k`` puts the target at placement ``k mod n_placements`` (each targ
 possible locations) and runs with a seed derived from ``(seed, scene, target, trial)`` only, so
 every method sees exactly the same trial conditions.
 
-Resume semantics: each record carries an episode key ``scene__target__method__tNNN``. A rerun
-with the same ``DIR`` reads the file, skips every key it holds and runs the rest. A last line cut
-short by a kill is dropped (and the file truncated back to its last complete line); any other
-malformed line is an error naming the file and line.
+Resume semantics: each record carries an episode key ``scene__target__method__tNNN`` and the
+sweep's ``config_hash`` (:mod:`slim_fg.benchmark.identity`). A rerun with the same ``DIR`` and
+the same identity reads the file, skips every key it holds and runs the rest; another identity,
+or records without or with another hash, are refused (:func:`open_sweep`) unless ``force_new``
+moves the old sweep into ``DIR/archive/``. A last line cut short by a kill is dropped (and the
+file truncated back to its last complete line); any other malformed line is an error naming the
+file and line. Every input is checked before the first episode.
 """
 
 from __future__ import annotations
 
 import contextlib
-import functools
-import hashlib
 import importlib
-import json
 import logging
 import math
 import os
-import re
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from slim_fg import __version__
+from slim_fg.benchmark.config import (
+    BenchmarkConfig,
+    BenchmarkError,
+    EpisodeFn,
+    EpisodeSpec,
+    PlacementsFn,
+)
+from slim_fg.benchmark.executors import check_executor
+from slim_fg.benchmark.identity import SweepIdentity, differences, sweep_identity
 from slim_fg.benchmark.metrics import UNSEARCHABLE
-from slim_fg.errors import SlimError
-from slim_fg.io_utils import atomic_write
-from slim_fg.search.methods import METHOD_NAMES as SEARCH_METHOD_NAMES
-from slim_fg.search.methods import METHODS as SEARCH_METHODS
+from slim_fg.benchmark.plan import check_inputs, plan_episodes, scene_paths, scene_placements
+from slim_fg.benchmark.store import (
+    ARCHIVE_DIR,
+    CONFIG_FILE,
+    EPISODES_FILE,
+    LOCK_FILE,
+    TRAJECTORY_DIR,
+    EpisodeStore,
+    archive_sweep,
+    check_output_dir,
+    jsonable,
+    read_sweep_config,
+    sweep_lock,
+    write_sweep_config,
+    write_trajectory,
+)
 
 logger = logging.getLogger(__name__)
-
-#: Method names, in the column order of the paper's Table I (defined by the search).
-METHODS: tuple[str, ...] = SEARCH_METHOD_NAMES
-
-#: Display names of :data:`METHODS` as the paper writes them.
-METHOD_LABELS: Mapping[str, str] = {name: SEARCH_METHODS[name].label for name in METHODS}
-
-#: The paper's three targets (canonical vocabulary names).
-DEFAULT_TARGETS: tuple[str, ...] = ("cup", "laptop", "coffee machine")
 
 #: Fields every episode result must carry (the metrics of Table I).
 REQUIRED_EPISODE_FIELDS: tuple[str, ...] = ("success", "views", "search_time_s", "path_length_m")
 
 #: Fields of an episode result that are not copied into ``episodes.jsonl``.
 DROPPED_EPISODE_FIELDS: tuple[str, ...] = ("trajectory",)
-
-EPISODES_FILE = "episodes.jsonl"
-LOCK_FILE = ".lock"
-TRAJECTORY_DIR = "trajectories"
-EXECUTORS: tuple[str, ...] = ("process", "dask")
-
-#: ``run_episode(scene_path, target, method, seed, placement, kb_path) -> dict``.
-EpisodeFn = Callable[[str, str, str, int, int, "str | None"], Mapping[str, Any]]
-#: ``placements(scene_path, target)``: the placement indices trials cycle through, or their
-#: number ``n`` (meaning ``0 .. n-1``).
-PlacementsFn = Callable[[str, str], "int | Sequence[int]"]
-
-
-class BenchmarkError(SlimError, ValueError):
-    """A benchmark configuration, episode result or episodes file is invalid."""
-
-
-# --- names -------------------------------------------------------------------------------------
-
-
-def parse_methods(text: str | Sequence[str]) -> tuple[str, ...]:
-    """Method names from ``"all"`` or a comma list (case-insensitive, ``_`` read as ``-``).
-
-    Returns the names in the order given, duplicates removed; raises :class:`BenchmarkError`
-    listing the valid names for an unknown one.
-    """
-    items = text.split(",") if isinstance(text, str) else list(text)
-    names = [item.strip().lower().replace("_", "-") for item in items if item.strip()]
-    if names == ["all"]:
-        return METHODS
-    if not names:
-        raise BenchmarkError(f"no methods given; use 'all' or a comma list of {', '.join(METHODS)}")
-    unknown = [n for n in names if n not in METHODS]
-    if unknown:
-        raise BenchmarkError(
-            f"unknown method(s) {', '.join(map(repr, unknown))}; valid: all, {', '.join(METHODS)}"
-        )
-    return tuple(dict.fromkeys(names))
-
-
-def parse_targets(text: str | Sequence[str], vocabulary_path: str | None = None) -> tuple[str, ...]:
-    """Canonical target class names from a comma list (spaces, underscores, synonyms accepted).
-
-    Raises :class:`slim_fg.errors.VocabularyError` for a name the vocabulary does not know and
-    :class:`BenchmarkError` for a room class (only objects can be searched for).
-    """
-    from slim_fg.vocabulary import load_vocabulary
-
-    vocab = load_vocabulary(vocabulary_path)
-    items = text.split(",") if isinstance(text, str) else list(text)
-    names = []
-    for item in items:
-        if not item.strip():
-            continue
-        name = vocab.canonical(item.strip())
-        if vocab.get(name).category != "object":
-            raise BenchmarkError(f"target {item.strip()!r} is a room class, not an object")
-        names.append(name)
-    if not names:
-        raise BenchmarkError("no targets given")
-    return tuple(dict.fromkeys(names))
-
-
-def slug(text: str) -> str:
-    """``text`` as a file-name-safe token: lower case, runs of other characters -> ``_``."""
-    return re.sub(r"[^a-z0-9.-]+", "_", text.lower()).strip("_") or "_"
-
-
-def scene_label(scene_path: str) -> str:
-    """Short scene name used in keys and tables: the file name without its suffixes."""
-    name = Path(scene_path).name
-    for suffix in (".gz", ".yaml", ".yml", ".json"):
-        if name.endswith(suffix):
-            name = name[: -len(suffix)]
-    return slug(name)
-
-
-def episode_key(scene: str, target: str, method: str, trial: int) -> str:
-    """Key of one episode, unique in a sweep: ``scene__target__method__tNNN``."""
-    return f"{slug(scene)}__{slug(target)}__{method}__t{trial:03d}"
-
-
-def _text_word(text: str) -> int:
-    """A stable 64-bit integer of ``text`` (sha256), for seed entropy (``hash`` is salted)."""
-    return int.from_bytes(hashlib.sha256(text.encode("utf-8")).digest()[:8], "little")
-
-
-def episode_seed(base_seed: int, scene: str, target: str, trial: int) -> int:
-    """Seed of trial ``trial`` of ``target`` in ``scene``: the same for every method.
-
-    Parameters
-    ----------
-    base_seed : the sweep's ``--seed`` (>= 0).
-    scene : scene label (see :func:`scene_label`), so the seeds do not depend on where the
-        scene file lies.
-    target : canonical target name.
-    trial : trial index (>= 0).
-
-    Returns
-    -------
-    int in [0, 2**32), from ``numpy.random.SeedSequence([base_seed, sha(scene), sha(target),
-    trial])``.
-    """
-    if base_seed < 0 or trial < 0:
-        raise BenchmarkError(f"seed and trial must be >= 0, got seed={base_seed}, trial={trial}")
-    sequence = np.random.SeedSequence([base_seed, _text_word(scene), _text_word(target), trial])
-    return int(sequence.generate_state(1, dtype=np.uint32)[0])
-
-
-# --- plan --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class EpisodeSpec:
-    """One episode of a sweep.
-
-    Attributes
-    ----------
-    scene_path : the scene file as given.
-    scene : its label (:func:`scene_label`).
-    target : canonical target class.
-    method : one of :data:`METHODS`.
-    trial : trial index, 0-based.
-    seed : episode seed (:func:`episode_seed`; method-independent).
-    placement : target placement index: the ``trial mod n``-th of the target's ``n``
-        searchable placements (``trial mod n_placements`` in a scene without marks).
-    kb_path : knowledge base passed to the episode (None: the episode's default).
-    variant : episode configuration (:mod:`slim_fg.search.variants`), ``'default'`` for ours.
-    """
-
-    scene_path: str
-    scene: str
-    target: str
-    method: str
-    trial: int
-    seed: int
-    placement: int
-    kb_path: str | None = None
-    variant: str = "default"
-
-    @property
-    def key(self) -> str:
-        """The episode key (:func:`episode_key`)."""
-        return episode_key(self.scene, self.target, self.method, self.trial)
-
-
-@dataclass(frozen=True)
-class BenchmarkConfig:
-    """What a sweep runs.
-
-    Attributes
-    ----------
-    scenes : scene file paths (labels must differ).
-    targets : canonical target names (see :func:`parse_targets`).
-    methods : method names (see :func:`parse_methods`).
-    trials : trials per (scene, target, method), >= 1.
-    seed : base seed, >= 0.
-    jobs : parallel episodes (processes or dask workers); 1 runs them in this process.
-    executor : ``"process"`` (local process pool) or ``"dask"``.
-    scheduler : dask scheduler address; None with ``executor="dask"`` starts a local cluster.
-    kb_path : knowledge base for every episode (None: the episode's default).
-    variant : episode configuration for every episode (:mod:`slim_fg.search.variants`).
-    """
-
-    scenes: tuple[str, ...]
-    targets: tuple[str, ...] = DEFAULT_TARGETS
-    methods: tuple[str, ...] = METHODS
-    trials: int = 6
-    seed: int = 0
-    jobs: int = 1
-    executor: str = "process"
-    scheduler: str | None = None
-    kb_path: str | None = None
-    variant: str = "default"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "scenes", tuple(str(s) for s in self.scenes))
-        object.__setattr__(self, "targets", tuple(self.targets))
-        object.__setattr__(self, "methods", parse_methods(self.methods))
-        if not self.scenes:
-            raise BenchmarkError("no scenes given")
-        labels = [scene_label(s) for s in self.scenes]
-        clashes = sorted({lab for lab in labels if labels.count(lab) > 1})
-        if clashes:
-            raise BenchmarkError(
-                f"scene files must have distinct names (they key the episodes); {clashes} "
-                "appear more than once"
-            )
-        if not self.targets:
-            raise BenchmarkError("no targets given")
-        if isinstance(self.trials, bool) or int(self.trials) < 1:
-            raise BenchmarkError(f"trials must be >= 1, got {self.trials}")
-        if int(self.seed) < 0:
-            raise BenchmarkError(f"seed must be >= 0, got {self.seed}")
-        if int(self.jobs) < 1:
-            raise BenchmarkError(f"jobs must be >= 1, got {self.jobs}")
-        if self.executor not in EXECUTORS:
-            raise BenchmarkError(
-                f"executor must be one of {', '.join(EXECUTORS)}, got {self.executor!r}"
-            )
-        if self.scheduler is not None and self.executor != "dask":
-            raise BenchmarkError("a scheduler address needs executor 'dask'")
-
-    def to_json(self) -> dict[str, Any]:
-        """The config as a JSON-ready dict."""
-        return {
-            "scenes": list(self.scenes),
-            "targets": list(self.targets),
-            "methods": list(self.methods),
-            "trials": int(self.trials),
-            "seed": int(self.seed),
-            "jobs": int(self.jobs),
-            "executor": self.executor,
-            "scheduler": self.scheduler,
-            "kb_path": self.kb_path,
-            "variant": self.variant,
-        }
-
-
-@functools.lru_cache(maxsize=16)
-def load_scene_cached(scene_path: str) -> Any:
-    """``slim_fg.scene.scene_file.load_scene(scene_path)``, loaded once per path and process.
-
-    Raises ImportError if the scene loader is not available.
-    """
-    from slim_fg.scene.scene_file import load_scene
-
-    return load_scene(scene_path)
-
-
-def scene_placements(scene_path: str, target: str) -> tuple[int, ...]:
-    """Indices of the searchable placements of ``target`` in the scene file, in file order.
-
-    Placements marked ``searchable: false`` (no reachable pose can detect them; see
-    ``slim-fg scene import --keep-undetectable``) are left out, so trial ``k`` uses the
-    ``k mod n``-th searchable one; without marks this is ``0 .. n_placements - 1``. ``(0,)`` if
-    the scene loader is missing.
-
-    Raises :class:`slim_fg.errors.SceneError` (from the loader) for a bad file and
-    :class:`BenchmarkError` if the scene has no target of that class or none of its placements
-    is searchable.
-    """
-    try:
-        scene = load_scene_cached(scene_path)
-    except ImportError:
-        logger.warning("slim_fg.scene.scene_file is not available; assuming 1 placement")
-        return (0,)
-    try:
-        placements = scene.target(target).placements
-    except KeyError:
-        targets = sorted({o.class_name for o in scene.targets()})
-        raise BenchmarkError(
-            f"{scene_path}: no target of class {target!r}; its targets are {targets}"
-        ) from None
-    searchable = tuple(k for k, p in enumerate(placements) if p.searchable)
-    if not searchable:
-        raise BenchmarkError(
-            f"{scene_path}: every placement of {target!r} is marked 'searchable: false'; "
-            "leave the target out (--targets) or move a placement where a robot can see it"
-        )
-    return searchable
-
-
-def scene_n_placements(scene_path: str, target: str) -> int:
-    """Number of searchable placements of ``target`` (see :func:`scene_placements`)."""
-    return len(scene_placements(scene_path, target))
-
-
-def _placement_indices(value: int | Sequence[int], where: str) -> tuple[int, ...]:
-    """The placement indices a :data:`PlacementsFn` answered (a count ``n`` -> ``0 .. n-1``)."""
-    if isinstance(value, bool):
-        raise BenchmarkError(f"{where}: placements must be a count or indices, got {value!r}")
-    if isinstance(value, int | np.integer):
-        indices = tuple(range(int(value)))
-    else:
-        indices = tuple(int(k) for k in value)
-    if not indices or min(indices) < 0:
-        raise BenchmarkError(f"{where} has {value!r} placements; need at least one index >= 0")
-    return indices
-
-
-def plan_episodes(
-    config: BenchmarkConfig, n_placements: PlacementsFn = scene_placements
-) -> list[EpisodeSpec]:
-    """Every episode of ``config``, ordered by scene, target, trial, then method.
-
-    Parameters
-    ----------
-    config : the sweep.
-    n_placements : ``(scene_path, target) -> indices or count`` (:data:`PlacementsFn`), asked
-        once per (scene, target); trial ``k`` uses ``indices[k mod len(indices)]``.
-
-    Returns
-    -------
-    ``len(scenes) * len(targets) * len(methods) * trials`` specs. Trial-major order puts the
-    trial-0 episodes (the path figure) first.
-    """
-    specs = []
-    for scene_path in config.scenes:
-        if not Path(scene_path).is_file():
-            raise FileNotFoundError(f"scene file not found: {scene_path}")
-        label = scene_label(scene_path)
-        for target in config.targets:
-            indices = _placement_indices(
-                n_placements(scene_path, target), f"{scene_path}: {target!r}"
-            )
-            for trial in range(int(config.trials)):
-                seed = episode_seed(int(config.seed), label, target, trial)
-                for method in config.methods:
-                    specs.append(
-                        EpisodeSpec(
-                            scene_path=scene_path,
-                            scene=label,
-                            target=target,
-                            method=method,
-                            trial=trial,
-                            seed=seed,
-                            placement=indices[trial % len(indices)],
-                            kb_path=config.kb_path,
-                            variant=config.variant,
-                        )
-                    )
-    return specs
-
-
-# --- episode results ---------------------------------------------------------------------------
-
-
-def _jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars/arrays turned into plain Python (for ``json.dumps``)."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    return value
 
 
 def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float) -> dict:
@@ -423,7 +93,7 @@ def make_record(spec: EpisodeSpec, result: Mapping[str, Any], wall_time_s: float
     missing = [name for name in REQUIRED_EPISODE_FIELDS if name not in result]
     if missing:
         raise BenchmarkError(f"episode {spec.key}: result lacks {missing}")
-    record = {k: _jsonable(v) for k, v in result.items() if k not in DROPPED_EPISODE_FIELDS}
+    record = {k: jsonable(v) for k, v in result.items() if k not in DROPPED_EPISODE_FIELDS}
     if not isinstance(record["success"], bool):
         raise BenchmarkError(
             f"episode {spec.key}: success must be a bool, got {result['success']!r}"
@@ -489,125 +159,6 @@ def _mark_unsearchable(spec: EpisodeSpec, record: dict[str, Any]) -> None:
     record.update(success=False, termination=UNSEARCHABLE, oracle_path_length_m=None)
 
 
-# --- episodes file -----------------------------------------------------------------------------
-
-
-class EpisodeStore:
-    """The append-only ``episodes.jsonl`` of a sweep.
-
-    Parameters
-    ----------
-    path : the file; created (with its folder) on the first append.
-
-    Notes
-    -----
-    Only the process that owns the store writes to it; each :meth:`append` writes one full line,
-    flushes and fsyncs before returning, so a record that was appended survives a kill.
-    """
-
-    def __init__(self, path: str | os.PathLike[str]) -> None:
-        self.path = Path(path)
-
-    def load(self, repair: bool = True) -> dict[str, dict]:
-        """Read every record, keyed by episode key (later duplicates are ignored).
-
-        Parameters
-        ----------
-        repair : mend a last line left unfinished by an interrupted write: one that is not
-            valid JSON is cut off the file, one that is valid only lacks its newline, which is
-            added. With False the file is left as it is (and such a broken line skipped).
-
-        Returns
-        -------
-        ``{key: record}`` in file order.
-
-        Raises
-        ------
-        BenchmarkError
-            For a malformed line other than an unfinished last one, or a record without a
-            ``key``; the message names the file and line.
-        """
-        if not self.path.exists():
-            return {}
-        data = self.path.read_bytes()
-        lines = data.split(b"\n")
-        tail = lines.pop()  # b"" when the file ends with a newline, else an unfinished line
-        records: dict[str, dict] = {}
-        for number, raw in enumerate(lines, start=1):
-            if raw.strip():
-                self._add(records, self._parse(raw, number), number)
-        if tail.strip():
-            number = len(lines) + 1
-            try:
-                record = self._parse(tail, number)
-            except BenchmarkError:
-                logger.warning("%s:%d: dropping a truncated last line", self.path, number)
-                fix, keep = b"", len(data) - len(tail)
-            else:
-                self._add(records, record, number)
-                fix, keep = b"\n", len(data)
-            if repair:
-                with open(self.path, "r+b") as handle:
-                    handle.truncate(keep)
-                    handle.seek(keep)
-                    handle.write(fix)
-                    handle.flush()
-                    os.fsync(handle.fileno())
-        return records
-
-    def _parse(self, raw: bytes, number: int) -> dict:
-        try:
-            record = json.loads(raw)
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise BenchmarkError(f"{self.path}:{number}: malformed JSON line ({exc})") from None
-        if not isinstance(record, dict) or not isinstance(record.get("key"), str):
-            raise BenchmarkError(f"{self.path}:{number}: record without a 'key' field")
-        return record
-
-    def _add(self, records: dict[str, dict], record: dict, number: int) -> None:
-        if record["key"] in records:
-            logger.warning("%s:%d: duplicate key %s ignored", self.path, number, record["key"])
-        else:
-            records[record["key"]] = record
-
-    def append(self, record: Mapping[str, Any]) -> None:
-        """Append one record as a JSON line, flushed and fsynced."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        line = json.dumps(_jsonable(record), sort_keys=True, allow_nan=False) + "\n"
-        with open(self.path, "a", encoding="utf-8") as handle:
-            handle.write(line)
-            handle.flush()
-            os.fsync(handle.fileno())
-
-
-def load_records(path: str | os.PathLike[str]) -> list[dict]:
-    """The records of an ``episodes.jsonl`` file (read only; a truncated last line is skipped)."""
-    return list(EpisodeStore(path).load(repair=False).values())
-
-
-def write_trajectory(out_dir: Path, key: str, result: Mapping[str, Any]) -> Path:
-    """Write ``out_dir/trajectories/<key>.json`` (trajectory and view poses), atomically."""
-    path = out_dir / TRAJECTORY_DIR / f"{key}.json"
-    payload = {
-        "key": key,
-        "trajectory": _jsonable(result.get("trajectory", [])),
-        "view_poses": _jsonable(result.get("view_poses", [])),
-    }
-    with atomic_write(path) as handle:
-        json.dump(payload, handle)
-    return path
-
-
-def read_trajectory(out_dir: str | os.PathLike[str], key: str) -> dict | None:
-    """The trajectory side file of ``key``, or None if there is none."""
-    path = Path(out_dir) / TRAJECTORY_DIR / f"{key}.json"
-    if not path.is_file():
-        return None
-    with open(path, encoding="utf-8") as handle:
-        payload: dict = json.load(handle)
-    return payload
-
-
 # --- running -----------------------------------------------------------------------------------
 
 
@@ -652,6 +203,8 @@ class BenchmarkResult:
     records : the records of the planned episodes found in ``episodes.jsonl`` after the run.
     wall_time_s : wall time of the run [s].
     outputs : report files written.
+    config_hash : the sweep's configuration hash (:mod:`slim_fg.benchmark.identity`).
+    archived : where ``force_new`` moved the previous sweep's files (None: nothing moved).
     """
 
     out_dir: Path
@@ -662,6 +215,8 @@ class BenchmarkResult:
     records: tuple[dict, ...] = ()
     wall_time_s: float = 0.0
     outputs: tuple[Path, ...] = ()
+    config_hash: str = ""
+    archived: Path | None = None
 
     @property
     def complete(self) -> bool:
@@ -677,8 +232,14 @@ def run_benchmark(
     n_placements: PlacementsFn = scene_placements,
     progress: bool | None = None,
     report: bool = True,
+    force_new: bool = False,
 ) -> BenchmarkResult:
     """Run every episode of ``config`` not yet in ``out_dir/episodes.jsonl``, then report.
+
+    Everything is checked before the first episode (the output folder, the KB, the scenes, the
+    targets, the variant, the executor; see :func:`slim_fg.benchmark.plan.check_inputs`), and a
+    folder that holds episodes of another configuration is refused (see
+    :mod:`slim_fg.benchmark.identity`); a failed check leaves nothing behind.
 
     Parameters
     ----------
@@ -690,36 +251,59 @@ def run_benchmark(
         placements of the scene file, :func:`scene_placements`).
     progress : show a tqdm bar on stderr; None shows it only when stderr is a terminal.
     report : write tables and figures (:func:`slim_fg.benchmark.report.write_report`).
+    force_new : start afresh: move a previous sweep's files in ``out_dir`` to
+        ``out_dir/archive/<UTC time>-<config hash>/`` (nothing is deleted) instead of resuming.
 
     Returns
     -------
     BenchmarkResult. Episodes that raised are listed in ``failed`` and not recorded.
+
+    Raises
+    ------
+    BenchmarkError
+        For an invalid input or output folder, or a folder holding another configuration's
+        episodes (the message says what differs and how to start a new folder).
     """
     started = time.perf_counter()
     out = Path(out_dir)
+    check_output_dir(out)
     specs = plan_episodes(config, n_placements)
     function = episode_fn if episode_fn is not None else default_episode_fn()
+    check_inputs(config, scenes=episode_fn is None)
+    identity = sweep_identity(config, function, n_placements)
+    check_executor(config)
+    created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    with sweep_lock(out):
-        with atomic_write(out / "config.json") as handle:
-            json.dump({"slim_fg_version": __version__, **config.to_json()}, handle, indent=2)
-        store = EpisodeStore(out / EPISODES_FILE)
-        done = store.load(repair=True)
-        todo = [spec for spec in specs if spec.key not in done]
-        n_skipped = len(specs) - len(todo)
-        if n_skipped:
-            logger.info("%s: %d of %d episodes already done", store.path, n_skipped, len(specs))
-        extra = len(set(done) - {spec.key for spec in specs})
-        if extra:
-            logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
-        show = sys.stderr.isatty() if progress is None else progress
-        failed = _run_and_record(todo, function, config, store, done, len(specs), show)
-        records = tuple(done[spec.key] for spec in specs if spec.key in done)
-        outputs: tuple[Path, ...] = ()
-        if report and records:
-            from slim_fg.benchmark.report import write_report
+    try:
+        with sweep_lock(out):
+            store = EpisodeStore(out / EPISODES_FILE)
+            done, identity, archived = open_sweep(out, store, identity, force_new)
+            write_sweep_config(
+                out, {"slim_fg_version": __version__, **config.to_json(), **identity.to_json()}
+            )
+            todo = [spec for spec in specs if spec.key not in done]
+            n_skipped = len(specs) - len(todo)
+            if n_skipped:
+                logger.info(
+                    "%s: %d of %d episodes already done", store.path, n_skipped, len(specs)
+                )
+            extra = len(set(done) - {spec.key for spec in specs})
+            if extra:
+                logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
+            show = sys.stderr.isatty() if progress is None else progress
+            failed = _run_and_record(
+                todo, function, config, store, done, len(specs), show, identity
+            )
+            records = tuple(done[spec.key] for spec in specs if spec.key in done)
+            outputs: tuple[Path, ...] = ()
+            if report and records:
+                from slim_fg.benchmark.report import write_report
 
-            outputs = tuple(write_report(records, out, scene_paths=_scene_paths(specs)))
+                outputs = tuple(write_report(records, out, scene_paths=scene_paths(specs)))
+    except BaseException:
+        if created:
+            _remove_if_unused(out)
+        raise
     return BenchmarkResult(
         out_dir=out,
         n_planned=len(specs),
@@ -729,7 +313,88 @@ def run_benchmark(
         records=records,
         wall_time_s=time.perf_counter() - started,
         outputs=outputs,
+        config_hash=identity.config_hash,
+        archived=archived,
     )
+
+
+def open_sweep(
+    out: Path, store: EpisodeStore, identity: SweepIdentity, force_new: bool
+) -> tuple[dict[str, dict], SweepIdentity, Path | None]:
+    """The records already in ``out`` that this run may keep, the identity to store, and the
+    archive folder (``force_new``) or None.
+
+    Raises BenchmarkError if ``out`` holds episodes of another configuration, or episodes
+    without a configuration hash (written by slim-fg 0.x before hashes; they cannot be
+    checked), unless ``force_new``.
+    """
+    stored = read_sweep_config(out)
+    if force_new:
+        old = SweepIdentity.from_json(stored) if stored is not None else None
+        archived = archive_sweep(out, old.config_hash if old is not None else "unhashed")
+        if archived is not None:
+            logger.info("moved the previous sweep in %s to %s", out, archived)
+        return {}, identity, archived
+    with _quiet("slim_fg.benchmark.store"):  # its warnings come once, with the repair below
+        done = store.load(repair=False)  # a refused run changes nothing, not even a cut line
+    if not done:
+        return store.load(repair=True), identity, None
+    old = SweepIdentity.from_json(stored) if stored is not None else None
+    how = (
+        f"to keep them, rerun with the settings stored in {out / CONFIG_FILE}; otherwise give a "
+        f"new --out folder, or add --force-new to move them to {out / ARCHIVE_DIR}/ and start "
+        "afresh"
+    )
+    if old is None:
+        raise BenchmarkError(
+            f"{out} holds {len(done)} episodes recorded without a configuration hash (by an older "
+            f"slim-fg), so they cannot be checked against this run; give a new --out folder, or "
+            f"add --force-new to move them to {out / ARCHIVE_DIR}/ and start afresh"
+        )
+    changes = differences(old, identity)
+    if changes:
+        raise BenchmarkError(
+            f"{out} holds {len(done)} episodes of another configuration ({'; '.join(changes)}); "
+            + how
+        )
+    merged = old.merged(identity)
+    stray = [
+        key
+        for key, record in done.items()
+        if record.get("config_hash") != identity.config_hash
+        or record.get("scene_sha256") != merged.scene_sha256(str(record.get("scene")))
+    ]
+    if stray:
+        raise BenchmarkError(
+            f"{store.path}: {len(stray)} of {len(done)} episodes (e.g. {stray[0]}) carry another "
+            f"configuration hash or scene hash than {out / CONFIG_FILE}; " + how
+        )
+    return store.load(repair=True), merged, None
+
+
+@contextlib.contextmanager
+def _quiet(logger_name: str) -> Iterator[None]:
+    """Hold back the warnings of ``logger_name`` for a while."""
+    quieted = logging.getLogger(logger_name)
+    level = quieted.level
+    quieted.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        quieted.setLevel(level)
+
+
+def _remove_if_unused(out: Path) -> None:
+    """Remove the folder this run created if no episode was recorded in it (a trajectory is
+    written just before its record, so one may be there without it)."""
+    if (out / EPISODES_FILE).exists():
+        return
+    for path in [out / LOCK_FILE, out / CONFIG_FILE, *(out / TRAJECTORY_DIR).glob("*.json")]:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()
+    for folder in (out / TRAJECTORY_DIR, out):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def _run_and_record(
@@ -740,6 +405,7 @@ def _run_and_record(
     done: dict[str, dict],
     n_total: int,
     show_progress: bool,
+    identity: SweepIdentity,
 ) -> dict[str, str]:
     """Run ``todo``; append each good result to ``store`` and ``done`` as it arrives.
 
@@ -768,6 +434,10 @@ def _run_and_record(
                 continue
             try:
                 record = make_record(spec, outcome.result, outcome.wall_time_s)
+                record.update(
+                    config_hash=identity.config_hash,
+                    scene_sha256=identity.scene_sha256(spec.scene),
+                )
             except BenchmarkError as exc:
                 failed[spec.key] = str(exc)
                 logger.error("%s", exc)
@@ -780,31 +450,3 @@ def _run_and_record(
     return failed
 
 
-@contextlib.contextmanager
-def sweep_lock(out_dir: Path) -> Iterator[None]:
-    """Hold an exclusive lock on ``out_dir`` (``out_dir/.lock``) so two sweeps never share it.
-
-    Raises :class:`BenchmarkError` at once if another process holds it. Where ``fcntl`` is
-    missing (Windows) no lock is taken.
-    """
-    try:
-        import fcntl
-    except ImportError:
-        yield
-        return
-    with open(out_dir / LOCK_FILE, "a") as handle:
-        try:
-            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise BenchmarkError(
-                f"{out_dir}: another slim-fg bench is running on this folder"
-            ) from None
-        try:
-            yield
-        finally:
-            fcntl.flock(handle.fileno(), fcntl.LOCK_UN)
-
-
-def _scene_paths(specs: Iterable[EpisodeSpec]) -> dict[str, str]:
-    """``{scene label: scene path}`` of a plan."""
-    return {spec.scene: spec.scene_path for spec in specs}
