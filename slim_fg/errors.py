@@ -27,8 +27,24 @@ class FactorGraphError(SlimError, ValueError):
     """A factor graph (pgmpy model, .fg or UAI file) is malformed."""
 
 
+class InconsistentEvidenceError(FactorGraphError):
+    """The factors of a graph cannot all hold at once: the partition function is 0."""
+
+
 class SceneError(SlimError, ValueError):
     """A scene file is malformed or describes an impossible scene."""
+
+
+class InputFileError(SlimError, ValueError):
+    """A file the user named cannot be read: missing, a folder, binary, truncated, undecodable."""
+
+
+class OutputPathError(SlimError, ValueError):
+    """An output path cannot be written: a folder, read-only, or its parent is not a folder."""
+
+
+class SizeLimitError(SlimError, ValueError):
+    """An input would need more memory or time than a documented limit allows."""
 
 
 class ConvergenceWarning(UserWarning):

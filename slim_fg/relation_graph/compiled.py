@@ -381,9 +381,12 @@ def _check_values(
     if bad.any():
         t = int(np.flatnonzero(bad)[0])
         f = t if tables.shape[0] > 1 else 0
+        row = flat[t]
+        k = int(np.flatnonzero(~np.isfinite(row) | (row < 0))[0])
+        what = "a NaN" if np.isnan(row[k]) else "an infinite" if np.isinf(row[k]) else "a negative"
         raise FactorGraphError(
-            f"factor {start + f} over {[names[v] for v in scopes[f]]}: table has non-finite or "
-            f"negative entries (min {float(np.min(np.nan_to_num(flat[t], nan=-np.inf))):.3g}); potentials must be >= 0"
+            f"factor {start + f} over {[names[v] for v in scopes[f]]}: table has {what} entry "
+            f"({float(row[k])!r}); potentials must be finite and >= 0"
         )
     zero = ~(flat > 0).any(1)
     if zero.any():

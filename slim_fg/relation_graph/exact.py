@@ -19,13 +19,43 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from slim_fg.errors import FactorGraphError
+from slim_fg.errors import FactorGraphError, InconsistentEvidenceError, SizeLimitError
 from slim_fg.relation_graph.compiled import CompiledFactorGraph
+from slim_fg.relation_graph.evidence import check_evidence, describe_factors
 
-__all__ = ["brute_force_marginals", "exact_marginals", "gtsam_marginals", "pgmpy_marginals"]
+__all__ = [
+    "MAX_EXACT_STATES",
+    "brute_force_marginals",
+    "check_exact_size",
+    "exact_marginals",
+    "gtsam_marginals",
+    "pgmpy_marginals",
+]
 
 #: Largest joint table :func:`brute_force_marginals` will build (entries, float64 -> 8x bytes).
 MAX_BRUTE_FORCE_STATES = 2**24
+
+#: Largest joint state space :func:`exact_marginals` accepts (the 5-entity SLiM graph has
+#: 6**10 = 6.0e7 states and takes seconds; the 6-entity one, 4.7e11, needs ~100 GB).
+MAX_EXACT_STATES = 10**8
+
+
+def check_exact_size(graph: CompiledFactorGraph, max_states: int = MAX_EXACT_STATES) -> None:
+    """Raise :class:`SizeLimitError` if the joint has more than ``max_states`` states."""
+    size = float(np.prod(graph.cardinalities.astype(np.float64))) if graph.n_variables else 1.0
+    if size > max_states:
+        raise SizeLimitError(
+            f"exact inference: the joint of {graph.n_variables} variables has {size:.3g} states, "
+            f"above the limit of {max_states:.3g} (slim_fg.relation_graph.exact.MAX_EXACT_STATES); "
+            "use loopy BP (slim-fg fg solve --method bp) for this graph"
+        )
+
+
+def _no_mass(graph: CompiledFactorGraph) -> InconsistentEvidenceError:
+    return InconsistentEvidenceError(
+        "the factors cannot all hold (partition function 0): every joint state has weight 0 "
+        f"under the product of {describe_factors(graph, list(range(graph.n_factors)))}"
+    )
 
 
 def brute_force_marginals(
@@ -45,6 +75,7 @@ def brute_force_marginals(
             f"the joint of {graph.n_variables} variables has {size:.3g} states (> {max_states}); "
             "use pgmpy_marginals or loopy BP"
         )
+    check_evidence(graph)
     log_joint = np.zeros(cards)
     for scope, table in graph.factors():
         with np.errstate(divide="ignore"):
@@ -56,6 +87,8 @@ def brute_force_marginals(
         for v in sorted(scope):
             shape[v] = cards[v]
         log_joint = log_joint + lt.reshape(shape)
+    if not np.isfinite(log_joint.max()):
+        raise _no_mass(graph)
     joint = np.exp(log_joint - log_joint.max())
     joint /= joint.sum()
     margs = []
@@ -76,6 +109,8 @@ def pgmpy_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
         # all variables at once was 30x slower on the 5-entity SLiM graph
         fac = infer.query([name], joint=True, show_progress=False)
         vals = np.asarray(fac.values, dtype=np.float64).reshape(-1)
+        if not vals.sum() > 0:
+            raise _no_mass(graph)
         out.append(vals / vals.sum())
     return out
 
@@ -99,7 +134,17 @@ def gtsam_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
 
 
 def exact_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
-    """Exact marginals: brute force when the joint is small, else pgmpy variable elimination."""
+    """Exact marginals: brute force when the joint is small, else pgmpy variable elimination.
+
+    Raises
+    ------
+    SizeLimitError
+        Above :data:`MAX_EXACT_STATES` joint states (before allocating anything).
+    InconsistentEvidenceError
+        If the factors cannot all hold (partition function 0), naming them.
+    """
+    check_exact_size(graph)
+    check_evidence(graph)
     size = float(np.prod(graph.cardinalities.astype(np.float64)))
     if size <= MAX_BRUTE_FORCE_STATES:
         return brute_force_marginals(graph)

@@ -48,8 +48,9 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from slim_fg.errors import ConvergenceWarning, FactorGraphError
+from slim_fg.errors import ConvergenceWarning, FactorGraphError, InconsistentEvidenceError
 from slim_fg.relation_graph.compiled import CompiledFactorGraph, FactorGroup
+from slim_fg.relation_graph.evidence import check_evidence, describe_factors
 
 __all__ = ["PARITY_CONFIG", "BPConfig", "BPResult", "run_loopy_bp"]
 
@@ -483,6 +484,7 @@ def _blas_threads(n: int | None) -> contextlib.AbstractContextManager[object]:
 
 
 def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
+    check_evidence(graph)  # Z = 0 would give floored, made-up beliefs
     eng = _Engine(graph, config)
     fast = eng.uniform_card and config.schedule == "parallel" and not (
         config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
@@ -504,6 +506,14 @@ def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
     margs = tuple(
         beliefs[eng.offsets[i]:eng.offsets[i + 1]].copy() for i in range(graph.n_variables)
     )
+    for i, m in enumerate(margs):
+        if not (np.isfinite(m).all() and m.sum() > 0):
+            ids = sorted(int(g.factor_ids[f]) for g in graph.groups
+                         for f in np.flatnonzero((g.scopes == i).any(1)))
+            raise InconsistentEvidenceError(
+                f"loopy BP: the belief of variable {graph.variable_names[i]} has no positive "
+                f"state (the evidence cannot hold); its factors: {describe_factors(graph, ids)}"
+            )
     _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
     return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
                     tuple(history), graph.variable_names)
