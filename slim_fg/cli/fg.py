@@ -4,13 +4,16 @@ Output JSON: ``{"method", "schedule", "damping", "tol", "max_iter", "iterations"
 "max_change", "seconds", "graph", "version", "marginals": {label: [p0, p1, ...]}}``. ``seconds``
 is the inference time only (engine set-up and iterations; no file parsing, no JSON writing).
 Exit status 0 on success (also when BP did not converge: ``"converged": false`` and a warning on
-stderr), 2 on bad input (unreadable or malformed graph, bad option values).
+stderr), 2 on bad input (unreadable or malformed graph, bad option values, evidence that cannot
+hold: a partition function of 0; a graph too large for ``--method exact``).
 """
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
+
+from slim_fg.cli.options import bounded_float, bounded_int
 
 _DESCRIPTION = """\
 Compute the marginal of every variable of a discrete factor graph.
@@ -25,12 +28,20 @@ stopping rule (largest change of any variable or factor belief <= tol), so it re
 fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
 sweeps over colour classes of factors, undamped by default) converges in fewer sweeps but may
 reach another BP fixed point on loopy graphs. --method exact uses brute force or pgmpy variable
-elimination: small graphs only (the 5-entity SLiM graph; 6 entities need ~100 GB)."""
+elimination: small graphs only (at most 1e8 joint states, e.g. the 5-entity SLiM graph; larger
+graphs are refused at once: use BP).
+
+Factors that contradict each other (no joint state has positive weight) are an error naming
+them, for both methods, rather than made-up marginals."""
 
 
 def register(subparsers: Any) -> None:
     """Add the ``fg`` command group (``fg solve``) to the ``slim-fg`` parser."""
-    fg = subparsers.add_parser("fg", help="factor-graph tools (loopy BP on .fg / UAI files)")
+    fg = subparsers.add_parser(
+        "fg", help="factor-graph tools (loopy BP on .fg / UAI files)",
+        description="Factor-graph tools: 'slim-fg fg solve GRAPH --out M.json' computes the "
+        "marginals of a libDAI .fg or UAI file by loopy BP or exactly.",
+    )
     sub = fg.add_subparsers(dest="fg_command", metavar="SUBCOMMAND")
     sub.required = True
     p = sub.add_parser(
@@ -42,12 +53,12 @@ def register(subparsers: Any) -> None:
                    help="loopy BP (default) or exact inference (tiny graphs only)")
     p.add_argument("--schedule", choices=("parallel", "sequential"), default="parallel",
                    help="BP message schedule (default: parallel)")
-    p.add_argument("--damping", type=float, default=None,
+    p.add_argument("--damping", type=bounded_float(0.0, 1.0, high_open=True), default=None,
                    help="geometric damping in [0, 1): old**d * new**(1-d) (default: 0.5 for "
                         "the parallel schedule, 0 for the sequential one)")
-    p.add_argument("--tol", type=float, default=1e-9,
+    p.add_argument("--tol", type=bounded_float(0.0), default=1e-9,
                    help="stop when the largest belief change is <= TOL (default: 1e-9)")
-    p.add_argument("--max-iter", type=int, default=1000,
+    p.add_argument("--max-iter", type=bounded_int(1), default=1000,
                    help="maximum iterations / sweeps (default: 1000)")
     p.add_argument("--log-domain", action="store_true",
                    help="contract log-potentials (for tables spanning > 1e300; slower)")
@@ -62,10 +73,12 @@ def _solve(args: argparse.Namespace) -> int:
 
     from slim_fg import __version__
     from slim_fg.errors import ConvergenceWarning, FactorGraphError
-    from slim_fg.io_utils import atomic_write
+    from slim_fg.io_utils import atomic_write, check_input_file, check_output_path
     from slim_fg.relation_graph.fileio import read_factor_graph
     from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
 
+    check_input_file(args.graph)
+    check_output_path(args.out, "--out")
     try:
         damping = args.damping if args.damping is not None else (
             0.5 if args.schedule == "parallel" else 0.0)
@@ -77,8 +90,9 @@ def _solve(args: argparse.Namespace) -> int:
     result: dict[str, Any] = {"method": args.method, "graph": str(args.graph),
                               "version": __version__}
     if args.method == "exact":
-        from slim_fg.relation_graph.exact import exact_marginals
+        from slim_fg.relation_graph.exact import check_exact_size, exact_marginals
 
+        check_exact_size(graph)
         t0 = time.perf_counter()
         margs = exact_marginals(graph)
         seconds = time.perf_counter() - t0
@@ -100,6 +114,6 @@ def _solve(args: argparse.Namespace) -> int:
         name: [float(x) for x in m] for name, m in zip(graph.variable_names, margs)
     }
     with atomic_write(args.out) as handle:
-        json.dump(result, handle, indent=1)
+        json.dump(result, handle, indent=1, allow_nan=False)
         handle.write("\n")
     return 0

@@ -16,6 +16,8 @@ import json
 import sys
 from typing import Any
 
+from slim_fg.cli.options import bounded_int
+
 
 def register(subparsers: Any) -> None:
     """Add the ``kb`` command (``build``, ``show`` and, if available, ``marginals``)."""
@@ -52,7 +54,8 @@ def register(subparsers: Any) -> None:
     build.add_argument(
         "--vocabulary", default=None, metavar="V", help="vocabulary YAML (default: bundled)"
     )
-    build.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes")
+    build.add_argument("--jobs", type=bounded_int(1, 256), default=1, metavar="N",
+                       help="worker processes, 1..256 (default: 1)")
     build.add_argument(
         "--sources",
         default=None,
@@ -70,7 +73,8 @@ def register(subparsers: Any) -> None:
     build.add_argument(
         "--skip-bad-lines",
         action="store_true",
-        help="skip and count malformed lines instead of failing",
+        help="skip and count malformed lines (and lines longer than the limit, "
+        "slim_fg.knowledge_base.corpus.MAX_LINE_CHARS) instead of failing; the count is reported",
     )
     build.add_argument("--name", default=None, help="KB name (default: the output file's stem)")
     build.add_argument("--out", required=True, metavar="KB.json", help="output file")
@@ -89,7 +93,8 @@ def register(subparsers: Any) -> None:
     )
     show.add_argument("--subject", default=None, help="only pairs with this subject")
     show.add_argument(
-        "--limit", type=int, default=30, metavar="N", help="rows of the table (by support)"
+        "--limit", type=bounded_int(1), default=30, metavar="N",
+        help="rows of the table, by support (default: 30)"
     )
     show.add_argument("--json", action="store_true", help="print JSON instead of a table")
     show.set_defaults(func=_show)
@@ -121,6 +126,7 @@ def register(subparsers: Any) -> None:
 def _build(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from slim_fg.io_utils import check_output_path
     from slim_fg.knowledge_base import build_knowledge_base, bundled_corpora, save_knowledge_base
     from slim_fg.knowledge_base.corpus import detect_format
     from slim_fg.knowledge_base.sources import (
@@ -130,6 +136,7 @@ def _build(args: argparse.Namespace) -> int:
         parse_sources,
     )
 
+    check_output_path(args.out, "--out")
     sources = parse_sources(args.sources) if args.sources is not None else None
     weights = SourceWeights.parse(args.weight) if args.weight is not None else DEFAULT_WEIGHTS
     if not args.corpus:
@@ -221,7 +228,7 @@ def _show(args: argparse.Namespace) -> int:
     records = [kb.pair_record(a, b) for a, b in pairs]
     if args.json:
         payload: Any = records[0] if args.pair else records
-        sys.stdout.write(json.dumps(payload) + "\n")
+        sys.stdout.write(json.dumps(payload, allow_nan=False) + "\n")
         return 0
     prov = kb.provenance
     files = ", ".join(c.get("file", "?") for c in prov.get("corpora", []))
@@ -251,10 +258,12 @@ def _eval(args: argparse.Namespace) -> int:
 
     from slim_fg.benchmark.kb_eval import evaluate_kb
     from slim_fg.errors import SceneError
-    from slim_fg.io_utils import atomic_write
+    from slim_fg.io_utils import atomic_write, check_output_path
     from slim_fg.knowledge_base import load_knowledge_base
     from slim_fg.scene.scene_file import load_scene
 
+    if args.json is not None:
+        check_output_path(args.json, "--json")
     kb_path = Path(args.kb) if args.kb is not None else None
     load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
     scenes = [load_scene(p) for p in args.scene]
@@ -272,5 +281,5 @@ def _eval(args: argparse.Namespace) -> int:
         print("  ".join(x.ljust(w) if c == 0 else x.rjust(w) for c, (x, w) in enumerate(zip(row, widths))))
     if args.json:
         with atomic_write(Path(args.json), "w") as handle:
-            handle.write(json.dumps(result.to_json(), indent=1) + "\n")
+            handle.write(json.dumps(result.to_json(), indent=1, allow_nan=False) + "\n")
     return 0

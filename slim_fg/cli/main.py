@@ -4,8 +4,11 @@ Each module in :data:`SUBCOMMAND_MODULES` exposes ``register(subparsers)``, whic
 subcommand(s) and sets ``func`` (``argparse.Namespace -> int``) on each parser. Modules import heavy
 libraries inside ``func`` only, so ``slim-fg --help`` stays fast.
 
-Exit codes: 0 success, 1 a run that finished but failed its goal (documented per command),
-2 usage or input error (message on stderr, no output file left behind).
+The exit-code contract (:data:`EXIT_CODES`, shown in every ``--help``) is kept here, in one place:
+:func:`main` turns every exception into one line on stderr and its status. Bad input of any kind
+(a :class:`~slim_fg.errors.SlimError`, an ``OSError`` on a path the user named, an undecodable or
+truncated file) is 2; anything else is an internal error, 3, with the traceback only under ``-v``.
+A closed stdout (``slim-fg kb show | head -1``) ends quietly.
 """
 
 from __future__ import annotations
@@ -13,8 +16,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
+import signal
 import sys
-from collections.abc import Sequence
+import traceback
+import warnings
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager, nullcontext
+from typing import Any, NoReturn
 
 from slim_fg import __version__
 from slim_fg.errors import SlimError
@@ -28,9 +37,66 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "slim_fg.cli.demo",
 )
 
+#: Exit statuses of every subcommand.
+EXIT_OK = 0
+EXIT_NOT_FOUND = 1
+EXIT_BAD_INPUT = 2
+EXIT_INTERNAL = 3
+EXIT_INTERRUPTED = 130
+EXIT_BROKEN_PIPE = 141
+
+#: The contract, as printed at the end of every ``--help``.
+EXIT_CODES = """\
+exit status:
+  0    done (search: the target was found)
+  1    search ended without the target (bench: some episodes failed, rerun to retry them)
+  2    bad input or usage: a file you named cannot be read or written, an invalid value;
+       one line on stderr, no output file left behind
+  3    internal error: one line asking for a report (the traceback with slim-fg -v)
+  130  interrupted (Ctrl-C); no half-written output file
+  141  stdout was closed early (e.g. piped into head); nothing on stderr"""
+
+ISSUES_URL = "the slim-fg issue tracker"
+
+#: Commands whose output files are all-or-nothing (:func:`slim_fg.io_utils.all_or_nothing`).
+#: ``bench`` is not: it appends each finished episode at once, so that a sweep can resume.
+#: ``demo`` runs other commands and removes their files itself if a later step fails.
+ALL_OR_NOTHING: frozenset[str] = frozenset({"kb", "fg", "scene", "search"})
+
+
+class ExitStatus(Exception):
+    """Raised by a command that has already printed its message: end with ``status``.
+
+    Unlike returning the status, raising it rolls back the command's output files.
+    """
+
+    def __init__(self, status: int) -> None:
+        super().__init__(status)
+        self.status = status
+
 
 class _ArgumentParser(argparse.ArgumentParser):
     """argparse parser whose usage errors exit with status 2 (argparse's own convention)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("epilog", EXIT_CODES)
+        kwargs.setdefault("formatter_class", _HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        """One line on stderr (not the usage block), exit status 2."""
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {_one_line(message)} "
+                                  f"(see {self.prog} --help)\n")
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
+    """Descriptions and the exit-code epilog keep their line breaks."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS, []):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -39,8 +105,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Semantic Linking Maps: commonsense-informed active object search.",
     )
     parser.add_argument("--version", action="version", version=f"slim-fg {__version__}")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log progress at INFO level")
-    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser.add_argument(
+        "-v", "--verbose", action="store_true",
+        help="log progress at INFO level; print the traceback of an internal error",
+    )
+    subparsers = parser.add_subparsers(
+        dest="command", metavar="COMMAND", parser_class=_ArgumentParser
+    )
     subparsers.required = True
     for module_name in SUBCOMMAND_MODULES:
         try:
@@ -53,25 +124,123 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_name(args: argparse.Namespace) -> str:
+    """``kb build``, ``scene check``, ... for messages."""
+    parts = [str(args.command)]
+    for key in ("kb_command", "fg_command", "scene_command"):
+        value = getattr(args, key, None)
+        if value:
+            parts.append(str(value))
+    return " ".join(parts)
+
+
+def _oserror_message(exc: OSError) -> str:
+    what = exc.strerror or str(exc)
+    if exc.filename is not None and exc.filename2 is not None:
+        return f"{exc.filename} -> {exc.filename2}: {what}"
+    if exc.filename is not None:
+        return f"{exc.filename}: {what}"
+    return what
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _quiet_stdout() -> None:
+    """After a broken pipe: point stdout at devnull so the interpreter's final flush is silent.
+
+    The recipe of the Python docs (signal module, "Note on SIGPIPE").
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # captured stdout (tests): nothing to redirect
+        pass
+
+
+@contextmanager
+def _warnings_one_line(prefix: str) -> Iterator[None]:
+    """Warnings print as one line ``slim-fg CMD: warning: ...`` (no source line)."""
+
+    def show(message: Any, category: Any, filename: str, lineno: int,
+             file: Any = None, line: str | None = None) -> None:
+        stream = file if file is not None else sys.stderr
+        try:
+            stream.write(f"{prefix}: warning: {_one_line(str(message))}\n")
+        except (OSError, ValueError):
+            pass
+
+    saved = warnings.showwarning
+    warnings.showwarning = show
+    try:
+        yield
+    finally:
+        warnings.showwarning = saved
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``slim-fg`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
     parser = build_parser()
-    args = parser.parse_args(list(argv) if argv is not None else None)
+    try:
+        args = parser.parse_args(list(argv) if argv is not None else None)
+    except SystemExit as exc:  # --help, --version (0) or a usage error (2, message printed)
+        return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    prefix = f"slim-fg {_command_name(args)}"
+    if argv is None and hasattr(signal, "SIGTERM"):
+        # kill PID: clean up like Ctrl-C (temporary files removed), exit 130
+        signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        return int(args.func(args))
-    except SlimError as exc:
-        print(f"slim-fg {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except FileNotFoundError as exc:
-        print(f"slim-fg {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        from slim_fg.io_utils import all_or_nothing
+
+        outputs = all_or_nothing() if args.command in ALL_OR_NOTHING else nullcontext()
+        with _warnings_one_line(prefix), outputs:
+            status = int(args.func(args))
+        sys.stdout.flush()
+        return status
+    except BrokenPipeError:
+        _quiet_stdout()
+        return EXIT_BROKEN_PIPE
+    except ExitStatus as exc:
+        return exc.status
     except KeyboardInterrupt:
-        print(f"slim-fg {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{prefix}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except SlimError as exc:
+        _error(prefix, str(exc))
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a path the user named: missing, a folder, read-only, disk full
+        _error(prefix, _oserror_message(exc))
+        return EXIT_BAD_INPUT
+    except (UnicodeDecodeError, EOFError) as exc:  # a reader that did not name its file
+        _error(prefix, f"cannot read an input file: {exc}")
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        _error(prefix, "out of memory (internal error: a size limit should have caught this; "
+               f"please report it to {ISSUES_URL} with the command line)")
+        return EXIT_INTERNAL
+    except Exception as exc:
+        if args.verbose:
+            traceback.print_exc(file=sys.stderr)
+        where = "" if args.verbose else "; rerun with slim-fg -v for the traceback"
+        _error(prefix, f"internal error: {type(exc).__name__}: {exc}; please report it to "
+               f"{ISSUES_URL} with the command line{where}", kind="")
+        return EXIT_INTERNAL
+
+
+def _error(prefix: str, message: str, kind: str = "error: ") -> None:
+    try:
+        print(f"{prefix}: {kind}{_one_line(message)}", file=sys.stderr)
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

@@ -14,6 +14,8 @@ import argparse
 import sys
 from typing import TYPE_CHECKING, Any
 
+from slim_fg.cli.options import bounded_float, bounded_int
+
 if TYPE_CHECKING:  # pragma: no cover
     from slim_fg.relation_graph.marginals import RelationMarginals
 
@@ -48,9 +50,12 @@ def register(kb_subparsers: Any) -> None:
     p.add_argument("--plot", default=None, metavar="OUT.png", help="write a heatmap PNG")
     p.add_argument("--schedule", choices=("parallel", "sequential"), default=None,
                    help="BP schedule (default: the engine's default BPConfig, damped parallel)")
-    p.add_argument("--damping", type=float, default=None, help="BP damping in [0, 1)")
-    p.add_argument("--tol", type=float, default=None, help="BP tolerance on the belief change")
-    p.add_argument("--max-iter", type=int, default=None, help="BP iteration limit")
+    p.add_argument("--damping", type=bounded_float(0.0, 1.0, high_open=True), default=None,
+                   help="BP damping in [0, 1)")
+    p.add_argument("--tol", type=bounded_float(0.0), default=None,
+                   help="BP tolerance on the belief change, >= 0")
+    p.add_argument("--max-iter", type=bounded_int(1), default=None,
+                   help="BP iteration limit, >= 1")
     p.set_defaults(func=run_marginals)
 
 
@@ -113,12 +118,15 @@ def run_marginals(args: argparse.Namespace) -> int:
 
     from slim_fg import __version__
     from slim_fg.errors import SlimError
-    from slim_fg.io_utils import atomic_write
+    from slim_fg.io_utils import atomic_write, check_output_path
     from slim_fg.knowledge_base.store import load_knowledge_base
     from slim_fg.paths import default_kb_path
     from slim_fg.relation_graph.loopy_bp import BPConfig
     from slim_fg.relation_graph.marginals import infer_relation_marginals
 
+    for option, path in (("--json", args.json_out), ("--plot", args.plot)):
+        if path is not None:
+            check_output_path(path, option)
     kb = load_knowledge_base(args.kb)
     phrases = _parse_entities(args.entities)
     try:
@@ -144,7 +152,7 @@ def run_marginals(args: argparse.Namespace) -> int:
         doc["kb_path"] = str(args.kb if args.kb is not None else default_kb_path())
         doc["version"] = __version__
         with atomic_write(args.json_out, "w") as handle:
-            json.dump(doc, handle, indent=1)
+            json.dump(doc, handle, indent=1, allow_nan=False)
             handle.write("\n")
     if args.plot:
         plot_marginals(marginals, args.plot, target)

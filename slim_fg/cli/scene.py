@@ -22,22 +22,36 @@ import sys
 from collections import Counter
 from typing import Any
 
+from slim_fg.cli.options import bounded_int, seed
 from slim_fg.errors import SceneError
+
+#: ``scene render --dpi`` range: below 10 nothing is legible, above 1200 a 10 m scene is a
+#: gigapixel image.
+DPI_RANGE = (10, 1200)
 
 
 def register(subparsers: Any) -> None:
     """Add ``scene`` and its subcommands to the top-level parser."""
     parser = subparsers.add_parser(
-        "scene", help="import, render and check scene files (maps/*.yaml)"
+        "scene", help="import, render and check scene files (maps/*.yaml)",
+        description="Scene files (schema: maps/README.md): 'check' validates one and prints a "
+        "summary, 'render' draws it, 'import' converts a VirtualHome graph or a ROS map.",
     )
     sub = parser.add_subparsers(dest="scene_command", metavar="SUBCOMMAND")
     sub.required = True
 
     p_import = sub.add_parser(
-        "import", help="convert a VirtualHome graph or a ROS map into a scene file"
+        "import", help="convert a VirtualHome graph or a ROS map into a scene file",
+        description="Convert a VirtualHome environment graph (*_graph.json: rooms, furniture, "
+        "target placements) or a ROS map_server map (.yaml + image: walls only) into a scene "
+        "file. Dropped target placements are listed on stderr, one line each.",
     )
     p_import.add_argument("source", help="VirtualHome *_graph.json, or a ROS map_server .yaml")
-    p_import.add_argument("--format", choices=("virtualhome", "occupancy"), default="virtualhome")
+    p_import.add_argument(
+        "--format", choices=("virtualhome", "occupancy"), default="virtualhome",
+        help="what SOURCE is: a VirtualHome graph (default) or a ROS occupancy map (its walls "
+        "become obstacles; add rooms and objects to the written YAML)",
+    )
     p_import.add_argument("--out", required=True, help="scene .yaml to write")
     p_import.add_argument(
         "--targets",
@@ -45,7 +59,8 @@ def register(subparsers: Any) -> None:
         help="comma-separated target classes (default: coffee machine, laptop, cup)",
     )
     p_import.add_argument(
-        "--seed", type=int, default=0, help="seed for the start pose and extra placements"
+        "--seed", type=seed, default=0,
+        help="seed for the start pose and extra placements (default: 0)"
     )
     p_import.add_argument("--name", default=None, help="scene name (default: from the file name)")
     p_import.add_argument(
@@ -56,11 +71,19 @@ def register(subparsers: Any) -> None:
     )
     p_import.set_defaults(func=_cmd_import)
 
-    p_render = sub.add_parser("render", help="draw a top-down picture of a scene (PNG)")
+    p_render = sub.add_parser(
+        "render", help="draw a top-down picture of a scene (PNG)",
+        description="Draw a scene from above: walls, rooms, landmarks and the target placements "
+        "(ids and room names as labels that do not overlap), optionally over a ROS map.",
+    )
     p_render.add_argument("scene", help="scene .yaml")
     p_render.add_argument("--out", required=True, help="PNG to write")
     p_render.add_argument("--map", default=None, help="ROS map .yaml to draw underneath")
-    p_render.add_argument("--dpi", type=int, default=120)
+    p_render.add_argument(
+        "--dpi", type=bounded_int(*DPI_RANGE), default=120,
+        help=f"resolution of the PNG, {DPI_RANGE[0]}..{DPI_RANGE[1]} dots per inch "
+        "(default: 120; the picture is about 1 inch per metre)",
+    )
     p_render.add_argument("--no-labels", action="store_true", help="leave out ids and room names")
     p_render.add_argument(
         "--placement",
@@ -71,18 +94,28 @@ def register(subparsers: Any) -> None:
     )
     p_render.set_defaults(func=_cmd_render)
 
-    p_check = sub.add_parser("check", help="validate a scene file and print a summary")
+    p_check = sub.add_parser(
+        "check", help="validate a scene file and print a summary",
+        description="Validate a scene file (schema, geometry, unique ids, supports, sizes) and "
+        "check that every searchable target placement can be detected from a reachable pose; "
+        "print a summary. A scene that passes can be searched.",
+    )
     p_check.add_argument("scene", help="scene .yaml")
     p_check.set_defaults(func=_cmd_check)
 
 
 def _cmd_import(args: argparse.Namespace) -> int:
+    from slim_fg.io_utils import check_input_file, check_output_path
     from slim_fg.scene.scene_file import save_scene
+
+    check_input_file(args.source)
+    check_output_path(args.out, "--out")
 
     targets = None
     if args.targets:
         targets = [t.strip() for t in args.targets.split(",") if t.strip()]
     flags = ""
+    dropped: list[str] = []
     if args.format == "virtualhome":
         from slim_fg.scene.virtualhome import import_virtualhome
         from slim_fg.sim.sanity import placement_reasons
@@ -96,8 +129,7 @@ def _cmd_import(args: argparse.Namespace) -> int:
             keep_undetectable=args.keep_undetectable,
         )
         scene = result.scene
-        for line in [d.describe() for d in result.dropped] + list(result.dropped_targets):
-            print(line, file=sys.stderr)
+        dropped = [d.describe() for d in result.dropped] + list(result.dropped_targets)
         flags = " --keep-undetectable" if args.keep_undetectable else ""
     else:
         from slim_fg.scene.occupancy import scene_from_occupancy_map
@@ -113,15 +145,24 @@ def _cmd_import(args: argparse.Namespace) -> int:
         "Schema: maps/README.md. Units: metres, radians; z up; position = bottom centre."
     )
     save_scene(scene, args.out, header=header)
+    for line in dropped:  # after the write: a failed write stays a one-line error
+        print(line, file=sys.stderr)
     print(f"wrote {args.out}: {_summary_line(scene)}")
     return 0
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
+    from slim_fg.io_utils import check_input_file, check_output_path
     from slim_fg.scene.render import render_scene
     from slim_fg.scene.scene_file import load_scene
 
+    check_output_path(args.out, "--out")
     scene = load_scene(args.scene)
+    if args.map is not None:
+        from slim_fg.scene.occupancy import read_occupancy_map
+
+        check_input_file(args.map, "--map")
+        read_occupancy_map(args.map)  # a bad map fails before any drawing
     if args.placement:
         chosen = {}
         for item in args.placement:

@@ -6,7 +6,8 @@
                    [--placement K] [--json OUT] [--plot OUT.png] [--gif OUT.gif]
 
 Defaults: the bundled apartment, the cup, ``ihs-unknown``, seed 0, placement 0. Exit status 0
-when the target is found, 1 when the search ends without it, 2 on bad input.
+when the target is found, 1 when the search ends without it, 2 on bad input (checked before the
+episode: the scene, the KB, every option value and every output path).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import argparse
 import json
 import sys
 from typing import Any
+
+from slim_fg.cli.options import bounded_float, bounded_int, seed
 
 
 def register(subparsers: Any) -> None:
@@ -36,15 +39,18 @@ def register(subparsers: Any) -> None:
         default="ihs-unknown",
         help=f"one of {', '.join(METHOD_NAMES)} (default: ihs-unknown)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    parser.add_argument("--seed", type=seed, default=0,
+                        help="random seed, 0 .. 2**63-1 (default: 0)")
     parser.add_argument(
         "--kb", default=None, help="knowledge base .json (default: the bundled one)"
     )
     parser.add_argument(
-        "--placement", type=int, default=0, help="target placement index (default: 0)"
+        "--placement", type=bounded_int(0), default=0,
+        help="target placement index, >= 0 (default: 0)"
     )
     parser.add_argument(
-        "--max-time", type=float, default=300.0, help="time limit [s] (default: 300)"
+        "--max-time", type=bounded_float(0.0, 1e6, low_open=True), default=300.0,
+        help="time limit [s], > 0 (default: 300)"
     )
     parser.add_argument(
         "--json", dest="json_out", default=None, help="write the episode as JSON here"
@@ -63,7 +69,7 @@ def register(subparsers: Any) -> None:
 
 def _cmd_search(args: argparse.Namespace) -> int:
     from slim_fg.errors import SlimError
-    from slim_fg.io_utils import atomic_write
+    from slim_fg.io_utils import atomic_write, check_output_path
     from slim_fg.paths import default_scene_path
     from slim_fg.search.episode import (
         EpisodeConfig,
@@ -75,15 +81,18 @@ def _cmd_search(args: argparse.Namespace) -> int:
     from slim_fg.search.methods import get_method
     from slim_fg.search.variants import episode_config
 
-    if args.placement < 0:
-        raise SlimError(f"--placement must be >= 0, got {args.placement}")
-    if not args.max_time > 0:
-        raise SlimError(f"--max-time must be > 0, got {args.max_time}")
+    for option, path in (("--json", args.json_out), ("--plot", args.plot), ("--gif", args.gif)):
+        if path is not None:
+            check_output_path(path, option)
     method = get_method(args.method)
     scene_path = args.scene if args.scene is not None else str(default_scene_path())
     config = episode_config(
         args.variant, EpisodeConfig(max_time_s=args.max_time, record_beliefs=args.gif is not None)
     )
+    if args.kb is not None:  # also for methods without context: a bad --kb is an error
+        from slim_fg.knowledge_base import load_knowledge_base
+
+        load_knowledge_base(args.kb)
     scene, world = load_world(scene_path, config.world)
     target = resolve_target(scene, args.target)
     if args.placement >= len(target.placements):
@@ -118,7 +127,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
         data = {"scene": scene_path, **{k: v for k, v in log.to_json().items() if k != "scene"}}
         data["scene_name"] = scene.name
         with atomic_write(args.json_out) as handle:
-            json.dump(data, handle, indent=1)
+            json.dump(data, handle, indent=1, allow_nan=False)
             handle.write("\n")
     if args.plot:
         from slim_fg.search.plots import plot_search

@@ -518,6 +518,10 @@ class Scene:
         duplicates = sorted({i for i in ids if ids.count(i) > 1})
         if duplicates:
             raise ValueError(f"Scene {self.name!r}: duplicate object/obstacle ids {duplicates}")
+        room_ids = [r.id for r in self.rooms]
+        duplicates = sorted({i for i in room_ids if room_ids.count(i) > 1})
+        if duplicates:
+            raise ValueError(f"Scene {self.name!r}: duplicate room ids {duplicates}")
 
     # --- look-ups ----------------------------------------------------------------------
     def object(self, object_id: str) -> SceneObject:

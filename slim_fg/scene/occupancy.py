@@ -20,8 +20,12 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from slim_fg.errors import SceneError
+from slim_fg.errors import SceneError, SizeLimitError
+from slim_fg.io_utils import open_text
 from slim_fg.scene.model import Box, Obstacle, RobotConfig, Room, Scene, SceneObject, SensorConfig
+
+#: Largest map image (pixels) read; 1e8 is a 500 m x 500 m map at 5 cm.
+MAX_MAP_CELLS = 10**8
 
 
 @dataclass(frozen=True)
@@ -73,11 +77,11 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
     from PIL import Image
 
     path = Path(map_yaml_path)
-    with open(path, encoding="utf-8") as handle:
+    with open_text(path) as handle:
         try:
             meta = yaml.safe_load(handle)
         except yaml.YAMLError as exc:
-            raise SceneError(f"{path}: not valid YAML: {exc}") from None
+            raise SceneError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
     if not isinstance(meta, dict):
         raise SceneError(f"{path}: expected a mapping with image, resolution, origin")
     for key in ("image", "resolution", "origin"):
@@ -91,8 +95,13 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
         negate = bool(int(meta.get("negate", 0)))
     except (TypeError, ValueError) as exc:
         raise SceneError(f"{path}: malformed number: {exc}") from None
-    if resolution <= 0:
-        raise SceneError(f"{path}: resolution: must be > 0, got {resolution}")
+    if not (np.isfinite(resolution) and resolution > 0):
+        raise SceneError(f"{path}: resolution: must be a finite number > 0, got {resolution}")
+    if not all(np.isfinite(origin)):
+        raise SceneError(f"{path}: origin: must be finite numbers, got {meta['origin']!r}")
+    for key, value in (("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)):
+        if not 0.0 <= value <= 1.0:
+            raise SceneError(f"{path}: {key}: must be in [0, 1], got {value}")
     if len(origin) < 2:
         raise SceneError(f"{path}: origin: expected [x, y, yaw], got {meta['origin']!r}")
     if len(origin) > 2 and abs(origin[2]) > 1e-9:
@@ -102,9 +111,18 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
         raise FileNotFoundError(f"{path}: image: no file {image_path}")
     try:
         with Image.open(image_path) as img:
+            if img.width * img.height > MAX_MAP_CELLS:
+                raise SizeLimitError(
+                    f"{path}: image: {img.width} x {img.height} cells, above the limit of "
+                    f"{MAX_MAP_CELLS:.3g} (slim_fg.scene.occupancy.MAX_MAP_CELLS); use a coarser map"
+                )
             image = np.array(img.convert("L"), dtype=np.uint8)
-    except OSError as exc:
+    except SizeLimitError:
+        raise
+    except (OSError, ValueError, Image.DecompressionBombError) as exc:
         raise SceneError(f"{path}: image: cannot read {image_path}: {exc}") from None
+    if image.ndim != 2 or image.size == 0:
+        raise SceneError(f"{path}: image: {image_path} is empty")
     occupancy = image.astype(np.float64) / 255.0 if negate else (255.0 - image) / 255.0
     return OccupancyGrid(
         image=image,

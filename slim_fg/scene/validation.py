@@ -34,6 +34,13 @@ OVERLAP_TOLERANCE_M = 0.05
 SUPPORT_TOLERANCE_M = 0.05
 #: Cell size of the coarse grid used for the start-pose connectivity and visibility checks [m].
 CHECK_GRID_M = 0.1
+#: Largest scene, in cells of the finest grid the search builds (the 5 cm navigation grid):
+#: 5e7 cells is about 350 m x 350 m. Checked before any grid is allocated.
+MAX_SCENE_CELLS = 50_000_000
+#: The cell size :data:`MAX_SCENE_CELLS` counts in [m] (``WorldConfig`` defaults).
+SIZE_CHECK_RESOLUTION_M = 0.05
+#: Smallest room area accepted [m^2] (a room must hold something).
+MIN_ROOM_AREA_M2 = 0.01
 #: Obstacle kinds that count as walls for the overlap check.
 WALL_KINDS = ("wall", "door_frame")
 
@@ -192,6 +199,31 @@ def free_space(scene: Scene, resolution: float = CHECK_GRID_M) -> FreeSpace:
     )
 
 
+def check_size(scene: Scene) -> list[Problem]:
+    """The scene's extent at :data:`SIZE_CHECK_RESOLUTION_M` within :data:`MAX_SCENE_CELLS`."""
+    extent = np.asarray(scene.bounds_max[:2], dtype=np.float64) - scene.bounds_min[:2]
+    if not np.all(np.isfinite(extent)):
+        return [("bounds", "must be finite")]
+    cells = float(np.prod(np.maximum(np.ceil(extent / SIZE_CHECK_RESOLUTION_M), 1.0)))
+    if cells > MAX_SCENE_CELLS:
+        return [(
+            "bounds",
+            f"{extent[0]:.6g} m x {extent[1]:.6g} m is {cells:.3g} cells at "
+            f"{SIZE_CHECK_RESOLUTION_M} m, above the limit of {MAX_SCENE_CELLS:.3g} "
+            "(slim_fg.scene.validation.MAX_SCENE_CELLS, about 350 m x 350 m); split the map",
+        )]
+    return []
+
+
+def check_rooms(scene: Scene) -> list[Problem]:
+    """Every room has an area of at least :data:`MIN_ROOM_AREA_M2`."""
+    return [
+        (f"rooms.{r.id}", f"area {r.area_m2:.3g} m2 is degenerate (< {MIN_ROOM_AREA_M2} m2)")
+        for r in scene.rooms
+        if not r.area_m2 >= MIN_ROOM_AREA_M2
+    ]
+
+
 def check_bounds(scene: Scene) -> list[Problem]:
     """Obstacles, objects, placements and rooms inside the bounds."""
     problems: list[Problem] = []
@@ -321,8 +353,12 @@ def scene_problems(scene: Scene, vocabulary: Vocabulary | None = None) -> list[P
     ``vocabulary`` is accepted for callers that pass one; no check here needs it.
     """
     del vocabulary
+    size = check_size(scene)
+    if size:
+        return size  # the other checks rasterise the scene: not at this size
     return (
-        check_bounds(scene)
+        check_rooms(scene)
+        + check_bounds(scene)
         + check_wall_overlaps(scene)
         + check_supports(scene)
         + check_start_pose(scene)
