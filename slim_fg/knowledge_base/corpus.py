@@ -67,7 +67,14 @@ _HEAD_BYTES = 65536
 _BINARY_BAD_FRACTION = 0.05
 #: Bytes per block of a TSV / text corpus (whole lines; parsed in worker processes).
 TEXT_BLOCK_BYTES = 1 << 21
+#: Longest corpus line read [bytes]: a caption is ~100 bytes, a ConceptNet edge ~1 kB. A longer
+#: line is malformed (skipped and counted with ``skip_bad_lines``) and never held in memory whole.
+MAX_LINE_BYTES = 100_000
 _MAX_BAD_EXAMPLES = 5
+_LONG_LINE = (
+    f"line longer than the limit of {MAX_LINE_BYTES} bytes "
+    "(slim_fg.knowledge_base.corpus.MAX_LINE_BYTES)"
+)
 csv.field_size_limit(1 << 24)
 
 
@@ -276,9 +283,17 @@ class CorpusReader:
         handle = _open_binary(self.path)
         lineno = 0
         try:
-            for raw in handle:
+            while True:
+                raw = handle.readline(MAX_LINE_BYTES + 1)
+                if not raw:
+                    break
                 lineno += 1
                 self.stats.lines_read += 1
+                if len(raw) > MAX_LINE_BYTES:
+                    while raw and not raw.endswith(b"\n"):  # drop the rest of the line
+                        raw = handle.readline(1 << 20)
+                    self._bad(str(lineno), _LONG_LINE)
+                    continue
                 if b"\x00" in raw:
                     self._bad(str(lineno), "NUL byte (binary data)")
                     continue
@@ -342,6 +357,21 @@ class CorpusReader:
                     break
                 data = rest + data
                 cut = data.rfind(b"\n") + 1
+                if cut == 0 and len(data) > MAX_LINE_BYTES:
+                    # a line over the limit: pass on its head (a bad line), drop the rest
+                    head, rest = data[: MAX_LINE_BYTES + 1], b""
+                    while True:
+                        more = handle.read(TEXT_BLOCK_BYTES)
+                        newline = more.find(b"\n")
+                        if not more or newline >= 0:
+                            break
+                    if not more:
+                        rest = head
+                        break
+                    yield TextBlock(str(self.path), first_line, head + b"\n", self.skip_bad_lines)
+                    first_line += 1
+                    rest = more[newline + 1 :]
+                    continue
                 if cut == 0:
                     rest = data
                     continue
@@ -550,7 +580,8 @@ def parse_text_block(block: TextBlock) -> tuple[list[str], ReadStats]:
     n_lines = data.count(b"\n") + (0 if data.endswith(b"\n") else 1)
     stats.lines_read = n_lines
     text: str | None = None
-    if b"\x00" not in data:
+    too_long = len(data) > MAX_LINE_BYTES and max(map(len, data.split(b"\n"))) > MAX_LINE_BYTES
+    if b"\x00" not in data and not too_long:
         try:
             text = data.decode("utf-8")
         except UnicodeDecodeError:
@@ -575,7 +606,9 @@ def parse_text_block(block: TextBlock) -> tuple[list[str], ReadStats]:
         lineno = block.first_line + offset
         reason = None
         line = ""
-        if b"\x00" in raw:
+        if len(raw) > MAX_LINE_BYTES:
+            reason = _LONG_LINE
+        elif b"\x00" in raw:
             reason = "NUL byte (binary data)"
         else:
             try:
