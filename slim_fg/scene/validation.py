@@ -215,6 +215,18 @@ def check_size(scene: Scene) -> list[Problem]:
     return []
 
 
+def check_names(scene: Scene) -> list[Problem]:
+    """Room ids unlike every object / obstacle id and every target class (the search's names)."""
+    taken = {o.id for o in scene.objects} | {o.id for o in scene.obstacles}
+    taken |= {t.class_name for t in scene.targets()}
+    return [
+        (f"rooms.{r.id}", f"id {r.id!r} is also the id of an object or obstacle, or a target "
+         "class; room ids must differ from them")
+        for r in scene.rooms
+        if r.id in taken
+    ]
+
+
 def check_rooms(scene: Scene) -> list[Problem]:
     """Every room has an area of at least :data:`MIN_ROOM_AREA_M2`."""
     return [
@@ -357,7 +369,8 @@ def scene_problems(scene: Scene, vocabulary: Vocabulary | None = None) -> list[P
     if size:
         return size  # the other checks rasterise the scene: not at this size
     return (
-        check_rooms(scene)
+        check_names(scene)
+        + check_rooms(scene)
         + check_bounds(scene)
         + check_wall_overlaps(scene)
         + check_supports(scene)
