@@ -35,6 +35,10 @@ class SceneError(SlimError, ValueError):
     """A scene file is malformed or describes an impossible scene."""
 
 
+class SearchError(SlimError, ValueError):
+    """A search was set up or driven with values that cannot work (target, pose, position)."""
+
+
 class InputFileError(SlimError, ValueError):
     """A file the user named cannot be read: missing, a folder, binary, truncated, undecodable."""
 

@@ -58,5 +58,35 @@ class Observation:
     detections: Sequence[Detection] = field(default_factory=tuple)
     in_region: RegionTest | None = None
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "camera_pose", check_rigid_pose(self.camera_pose))
+
     def detections_of(self, class_name: str) -> list[Detection]:
         return [d for d in self.detections if d.class_name == class_name]
+
+
+#: Tolerance of :func:`check_rigid_pose` on R^T R = I and det R = 1.
+RIGID_TOLERANCE = 1e-6
+
+
+def check_rigid_pose(T: NDArray[np.float64], name: str = "camera pose") -> NDArray[np.float64]:
+    """``T`` as a (4, 4) float array; :class:`~slim_fg.errors.SearchError` unless it is rigid.
+
+    Rigid: finite, last row ``[0, 0, 0, 1]``, rotation block orthonormal with determinant +1
+    (within :data:`RIGID_TOLERANCE`) — no scale, shear or reflection.
+    """
+    from slim_fg.errors import SearchError
+
+    M = np.asarray(T, dtype=np.float64)
+    if M.shape != (4, 4) or not np.all(np.isfinite(M)):
+        raise SearchError(f"{name}: expected a finite 4x4 matrix, got shape {M.shape}")
+    if not np.allclose(M[3], [0.0, 0.0, 0.0, 1.0], atol=RIGID_TOLERANCE):
+        raise SearchError(f"{name}: last row must be [0, 0, 0, 1], got {M[3].tolist()}")
+    R = M[:3, :3]
+    error = float(np.abs(R.T @ R - np.eye(3)).max())
+    if error > RIGID_TOLERANCE or abs(float(np.linalg.det(R)) - 1.0) > RIGID_TOLERANCE:
+        raise SearchError(
+            f"{name}: not a rigid transform (rotation block off orthonormal by {error:.3g}, "
+            f"det {float(np.linalg.det(R)):.6g}); pass T_world_camera with a pure rotation"
+        )
+    return M

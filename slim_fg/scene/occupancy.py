@@ -210,12 +210,14 @@ def scene_from_occupancy_map(
             grid.origin[1] + (rows - rr.ravel() - 0.5) * grid.resolution,
         ]
     )
+    furniture = np.zeros_like(blocked)
     for obj in objects:
         if obj.is_target:
             continue
         pts = np.column_stack([centers, np.full(len(centers), obj.box.center[2])])
         inside = obj.box.contains(pts, margin=grid.resolution).reshape(rows, cols)
         blocked &= ~inside
+        furniture |= inside
     obstacles = []
     for k, (r, c, h, w) in enumerate(merge_cells_into_rectangles(blocked)):
         if h * w < min_cells:
@@ -233,7 +235,8 @@ def scene_from_occupancy_map(
         )
     if start_pose is None:
         robot_cfg = robot or RobotConfig()
-        clearance = ndimage.distance_transform_edt(grid.free & ~blocked)
+        # the start keeps clear of walls and of every object the caller gave
+        clearance = ndimage.distance_transform_edt(grid.free & ~blocked & ~furniture)
         best = np.unravel_index(int(np.argmax(clearance)), clearance.shape)
         r, c = int(best[0]), int(best[1])
         if clearance[r, c] * grid.resolution < robot_cfg.radius_m:

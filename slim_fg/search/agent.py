@@ -246,6 +246,7 @@ class SearchAgent:
             model set to the rates of the scene's sensor block (``world.scene.sensor``).
         seed : seed or Generator of every random step.
         """
+        from slim_fg.errors import SearchError
         from slim_fg.knowledge_base import load_knowledge_base
         from slim_fg.relation_graph.build import Entity
         from slim_fg.relation_graph.marginals import InstanceMarginals, infer_relation_marginals
@@ -257,6 +258,15 @@ class SearchAgent:
         spec = get_method(method)
         target_info = vocab.get(target)
         scene = world.scene
+        given = landmarks if landmarks is not None else {o.id: o.class_name for o in scene.landmarks()}
+        clash = sorted(n for n, c in given.items()
+                       if n == target_info.name or vocab.canonical(c) == target_info.name)
+        if clash:
+            raise SearchError(
+                f"target {target!r} (class {target_info.name!r}) is also a landmark of this map "
+                f"({', '.join(clash)}): a target must be a class the agent does not already know "
+                "the place of; search for another class, or pass landmarks= without it"
+            )
         if landmarks is None:
             landmarks = {o.id: o.class_name for o in scene.landmarks()}
             sizes = {o.id: np.asarray(o.box.size, dtype=np.float64) for o in scene.landmarks()}
@@ -481,6 +491,19 @@ class SearchAgent:
             region_many=self._region_many,
         )
 
+    def _check_position(self, pose: NDArray[np.float64]) -> None:
+        """SearchError unless ``pose`` is (x, y[, yaw]), finite, inside the map's bounds."""
+        from slim_fg.errors import SearchError
+
+        if pose.shape not in ((2,), (3,)) or not np.all(np.isfinite(pose)):
+            raise SearchError(f"robot position: expected finite (x, y) or (x, y, yaw), got {pose}")
+        lo, hi = self.world.scene.bounds_min[:2], self.world.scene.bounds_max[:2]
+        if np.any(pose[:2] < lo) or np.any(pose[:2] > hi):
+            raise SearchError(
+                f"robot position ({pose[0]:.3f}, {pose[1]:.3f}) is outside the map "
+                f"[{lo[0]:.2f}, {hi[0]:.2f}] x [{lo[1]:.2f}, {hi[1]:.2f}] m"
+            )
+
     def plan(self, robot_xy: NDArray[np.float64]) -> PlannedView:
         """The next view: the planner's choice, else the coverage fallback, else a turn on the spot.
 
@@ -488,6 +511,7 @@ class SearchAgent:
         position and adds one horizontal field of view to the yaw.
         """
         pose = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
+        self._check_position(pose)
         self.last_distances = None
         try:
             choice = self.next_view(pose[:2])
