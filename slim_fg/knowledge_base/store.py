@@ -311,10 +311,10 @@ def _dumps(data: dict[str, Any]) -> str:
             lines.append(f"  {json.dumps(key)}: [")
             for m, item in enumerate(value):
                 sep = "," if m < len(value) - 1 else ""
-                lines.append("    " + json.dumps(item, ensure_ascii=False) + sep)
+                lines.append("    " + json.dumps(item, ensure_ascii=False, allow_nan=False) + sep)
             lines.append("  ]" + comma)
         else:
-            lines.append(f"  {json.dumps(key)}: {json.dumps(value, ensure_ascii=False)}{comma}")
+            lines.append(f"  {json.dumps(key)}: {json.dumps(value, ensure_ascii=False, allow_nan=False)}{comma}")
     lines.append("}")
     return "\n".join(lines) + "\n"
 

@@ -1,0 +1,97 @@
+"""README.md runs: every fenced ``bash`` and ``python`` block is executed here, or marked.
+
+A block preceded by ``<!-- readme-test: not run: REASON -->`` is skipped (the set-up commands,
+the benchmark sweeps). Bash blocks may hold only ``slim-fg`` command lines (comments allowed);
+each runs in-process via ``slim_fg.cli.main.main`` and must exit 0 (``search``: 0 or 1). Every
+block runs in a scratch folder that links the repository's ``maps``, ``knowledge`` and ``tests``,
+so the README's relative paths hold and its outputs land in the scratch folder.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import pytest
+
+from slim_fg.cli.main import main
+
+ROOT = Path(__file__).resolve().parent.parent
+README = ROOT / "README.md"
+
+_BLOCK = re.compile(
+    r"(?:<!--\s*readme-test:\s*(?P<mark>[^>]*?)\s*-->\s*\n)?```(?P<lang>bash|python)\n(?P<body>.*?)```",
+    re.S,
+)
+
+
+def _blocks() -> list[tuple[int, str, str, str]]:
+    text = README.read_text(encoding="utf-8")
+    out = []
+    for m in _BLOCK.finditer(text):
+        line = text.count("\n", 0, m.start("body"))
+        out.append((line, m.group("lang"), m.group("body"), m.group("mark") or ""))
+    return out
+
+
+BLOCKS = _blocks()
+
+
+def test_readme_has_blocks_and_marks_say_why():
+    assert sum(lang == "python" for _l, lang, _b, _m in BLOCKS) >= 2
+    for line, _lang, _body, mark in BLOCKS:
+        if mark:
+            assert re.match(r"not run: \S", mark), f"README.md:{line}: a mark must give its reason"
+
+
+@pytest.fixture
+def scratch(tmp_path, monkeypatch):
+    for name in ("maps", "knowledge", "tests"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    return tmp_path
+
+
+def _commands(body: str) -> list[list[str]]:
+    argvs = []
+    for raw in body.replace("\\\n", " ").splitlines():
+        argv = shlex.split(raw, comments=True)
+        if argv:
+            argvs.append(argv)
+    return argvs
+
+
+RUN = [(line, lang, body) for line, lang, body, mark in BLOCKS if not mark]
+
+
+@pytest.mark.parametrize(("line", "lang", "body"), RUN, ids=[f"README.md:{b[0]}" for b in RUN])
+def test_readme_block_runs(scratch, capsys, line, lang, body):
+    if lang == "python":
+        exec(compile(body, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
+        return
+    for argv in _commands(body):
+        assert argv[0] == "slim-fg", f"README.md:{line}: only slim-fg commands run here: {argv}"
+        code = main(argv[1:])
+        allowed = (0, 1) if argv[1] == "search" else (0,)
+        assert code in allowed, f"{shlex.join(argv)}: exit {code}\n{capsys.readouterr().err}"
+
+
+def test_readme_names_only_files_that_exist():
+    text = README.read_text(encoding="utf-8")
+    written = set()
+    for _l, lang, body, _m in BLOCKS:
+        if lang == "bash":
+            for argv in _commands(body):
+                for flag in ("--out", "--json", "--plot", "--gif"):
+                    k = argv.index(flag) if flag in argv else -1
+                    if 0 <= k < len(argv) - 1:
+                        written.add(argv[k + 1])
+    names = set(re.findall(r"[\w./-]+\.(?:fg|uai|json|yaml|csv|tsv|gz|pgm|png|gif|md|txt)\b", text))
+    missing = sorted(
+        n for n in names
+        if not (ROOT / n).exists() and n not in written
+        and not n.startswith(("/", "OUT/"))  # "tests/data/*/README.md"; a benchmark's outputs
+    )
+    assert missing == []
