@@ -179,7 +179,15 @@ def _warnings_one_line(prefix: str) -> Iterator[None]:
         warnings.showwarning = saved
 
 
+_MAIN_PID: list[int] = []
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
+    """SIGTERM in the CLI process: unwind like Ctrl-C. In a forked worker: die as by default."""
+    if _MAIN_PID and os.getpid() != _MAIN_PID[0]:
+        signal.signal(signum, signal.SIG_DFL)
+        os.kill(os.getpid(), signum)
+        return
     raise KeyboardInterrupt
 
 
@@ -197,6 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     prefix = f"slim-fg {_command_name(args)}"
     if argv is None and hasattr(signal, "SIGTERM"):
         # kill PID: clean up like Ctrl-C (temporary files removed), exit 130
+        _MAIN_PID[:] = [os.getpid()]
         signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         from slim_fg.io_utils import all_or_nothing
