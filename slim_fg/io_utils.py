@@ -33,6 +33,7 @@ __all__ = [
     "check_input_file",
     "check_output_path",
     "decode_error",
+    "finite_or_null",
     "is_gzip",
     "open_text",
 ]
@@ -187,6 +188,22 @@ def check_input_file(path: str | os.PathLike[str], option: str = "") -> Path:
 
 
 # ----------------------------------------------------------------------------- writing
+def finite_or_null(data: Any) -> Any:
+    """``data`` with every non-finite float (inf, NaN) replaced by None (JSON ``null``).
+
+    For JSON outputs where infinity has a meaning (no path exists: an oracle length of inf), so
+    that ``json.dump(..., allow_nan=False)`` writes valid JSON.
+    """
+    if isinstance(data, float):
+        return data if data == data and abs(data) != float("inf") else None
+    if isinstance(data, dict):
+        return {k: finite_or_null(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [finite_or_null(v) for v in data]
+    return data
+
+
+
 class _Batch:
     """Renames (and created folders) that :func:`all_or_nothing` commits or rolls back."""
 

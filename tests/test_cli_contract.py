@@ -229,3 +229,14 @@ def test_agent_api_rejects_what_cannot_work(robot_world):
         agent.plan(np.array([50.0, 0.5, 0.0]))
     with pytest.raises(SearchError, match="finite"):
         agent.plan(np.array([np.nan, 0.5]))
+
+
+def test_non_finite_numbers_become_null_in_json_outputs():
+    import json
+
+    from slim_fg.io_utils import finite_or_null
+
+    data = {"oracle_path_length_m": float("inf"), "x": [1.0, float("nan"), np.float64(-np.inf)],
+            "n": 3, "s": "inf"}
+    assert json.loads(json.dumps(finite_or_null(data), allow_nan=False)) == {
+        "oracle_path_length_m": None, "x": [1.0, None, None], "n": 3, "s": "inf"}

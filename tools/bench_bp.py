@@ -182,7 +182,7 @@ def main() -> int:
               f"{statistics.median(times) / med:.1f}x; libDAI JTREE {LIBDAI[5]['JTREE'][0]} s")
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+        args.json.write_text(json.dumps(rows, indent=1, allow_nan=False))
     return 0
 
 

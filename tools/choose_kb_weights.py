@@ -57,7 +57,7 @@ def heldout_grid(settings: list[tuple[float, float, float]], jobs: int = 2) -> l
         paths = []
         for k, half in enumerate(halves):
             path = Path(tmp) / f"receptacles_half{k}.json"
-            path.write_text(json.dumps(half), encoding="utf-8")
+            path.write_text(json.dumps(half, allow_nan=False), encoding="utf-8")
             paths.append(path)
         tests = [heldout_counts(half, mapping) for half in halves]
         for wcap, wcn, wpt in settings:

@@ -25,7 +25,7 @@ def main(argv: list[str]) -> int:
     nodes = [{k: n[k] for k in KEEP_NODE_KEYS if k in n} for n in graph["nodes"]]
     edges = [e for e in graph["edges"] if e["relation_type"] in KEEP_RELATIONS]
     with open(argv[1], "w", encoding="utf-8") as handle:
-        json.dump({"nodes": nodes, "edges": edges}, handle, separators=(",", ":"))
+        json.dump({"nodes": nodes, "edges": edges}, handle, separators=(",", ":"), allow_nan=False)
     print(f"{argv[1]}: {len(nodes)} nodes, {len(edges)} edges")
     return 0
 

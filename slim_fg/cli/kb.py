@@ -258,7 +258,7 @@ def _eval(args: argparse.Namespace) -> int:
 
     from slim_fg.benchmark.kb_eval import evaluate_kb
     from slim_fg.errors import SceneError
-    from slim_fg.io_utils import atomic_write, check_output_path
+    from slim_fg.io_utils import atomic_write, check_output_path, finite_or_null
     from slim_fg.knowledge_base import load_knowledge_base
     from slim_fg.scene.scene_file import load_scene
 
@@ -281,5 +281,6 @@ def _eval(args: argparse.Namespace) -> int:
         print("  ".join(x.ljust(w) if c == 0 else x.rjust(w) for c, (x, w) in enumerate(zip(row, widths))))
     if args.json:
         with atomic_write(Path(args.json), "w") as handle:
-            handle.write(json.dumps(result.to_json(), indent=1, allow_nan=False) + "\n")
+            text = json.dumps(finite_or_null(result.to_json()), indent=1, allow_nan=False)
+            handle.write(text + "\n")
     return 0

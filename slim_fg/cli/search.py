@@ -69,7 +69,7 @@ def register(subparsers: Any) -> None:
 
 def _cmd_search(args: argparse.Namespace) -> int:
     from slim_fg.errors import SlimError
-    from slim_fg.io_utils import atomic_write, check_output_path
+    from slim_fg.io_utils import atomic_write, check_output_path, finite_or_null
     from slim_fg.paths import default_scene_path
     from slim_fg.search.episode import (
         EpisodeConfig,
@@ -127,7 +127,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
         data = {"scene": scene_path, **{k: v for k, v in log.to_json().items() if k != "scene"}}
         data["scene_name"] = scene.name
         with atomic_write(args.json_out) as handle:
-            json.dump(data, handle, indent=1, allow_nan=False)
+            json.dump(finite_or_null(data), handle, indent=1, allow_nan=False)  # inf: null
             handle.write("\n")
     if args.plot:
         from slim_fg.search.plots import plot_search
