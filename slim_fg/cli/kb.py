@@ -74,7 +74,7 @@ def register(subparsers: Any) -> None:
         "--skip-bad-lines",
         action="store_true",
         help="skip and count malformed lines (and lines longer than the limit, "
-        "slim_fg.knowledge_base.corpus.MAX_LINE_CHARS) instead of failing; the count is reported",
+        "100 kB, slim_fg.knowledge_base.corpus.MAX_LINE_BYTES) instead of failing; the count is reported",
     )
     build.add_argument("--name", default=None, help="KB name (default: the output file's stem)")
     build.add_argument("--out", required=True, metavar="KB.json", help="output file")

@@ -53,7 +53,7 @@ exit status:
   2    bad input or usage: a file you named cannot be read or written, an invalid value;
        one line on stderr, no output file left behind
   3    internal error: one line asking for a report (the traceback with slim-fg -v)
-  130  interrupted (Ctrl-C); no half-written output file
+  130  interrupted (Ctrl-C or kill); no half-written output file
   141  stdout was closed early (e.g. piped into head); nothing on stderr"""
 
 ISSUES_URL = "the slim-fg issue tracker"
@@ -89,8 +89,13 @@ class _ArgumentParser(argparse.ArgumentParser):
                                   f"(see {self.prog} --help)\n")
 
 
-class _HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
-    """Descriptions and the exit-code epilog keep their line breaks."""
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Paragraphs wrap; text with line breaks (the exit-code epilog) keeps them."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        if "\n" in text.strip():
+            return "".join(indent + line for line in text.splitlines(keepends=True))
+        return super()._fill_text(text, width, indent)
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         text = action.help or ""
