@@ -240,3 +240,20 @@ def test_non_finite_numbers_become_null_in_json_outputs():
             "n": 3, "s": "inf"}
     assert json.loads(json.dumps(finite_or_null(data), allow_nan=False)) == {
         "oracle_path_length_m": None, "x": [1.0, None, None], "n": 3, "s": "inf"}
+
+
+def test_closed_stdout_ends_quietly_with_141():
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "slim_fg.cli.main", "kb", "show", "--limit", "5000"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=ROOT,
+    )
+    assert proc.stdout is not None and proc.stderr is not None
+    assert proc.stdout.readline().startswith(b"knowledge base")
+    proc.stdout.close()  # `| head -1`
+    assert proc.wait(timeout=60) == 141
+    assert proc.stderr.read() == b""
