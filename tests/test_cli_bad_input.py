@@ -36,6 +36,9 @@ COCO = DATA / "kb" / "coco_tiny.json"
 VH = DATA / "virtualhome" / "tiny_graph.json"
 MAP = ROOT / "maps" / "ros" / "sample_map.yaml"
 VOCAB = ROOT / "knowledge" / "vocabulary.yaml"
+CSV = DATA / "kb" / "coco_val2017_prompts.csv"
+QUERIES = DATA / "kb" / "queries.tsv"
+PROCTHOR = DATA / "kb" / "procthor_receptacles_tiny.json"
 
 Mutation = Callable[[bytes], bytes]
 
@@ -115,6 +118,13 @@ SPECIFIC: dict[Path, dict[str, Mutation]] = {
     },
     CONCEPTNET: {"nan": _sub(r"\t2\.0$", "\tnan"), "inf": _sub(r"\t2\.0$", "\tinf")},
     COCO: {"truncated": lambda d: d[: len(d) // 2]},
+    PROCTHOR: {
+        "truncated": lambda d: d[: len(d) // 2],
+        "nan": _sub(r'"count": 16', '"count": NaN'),
+        "inf": _sub(r'"count": 16', '"count": Infinity'),
+        "negative": _sub(r'"count": 16', '"count": -16'),
+    },
+    QUERIES: {"nan": _sub(r"\t(\d+)$", "\tnan"), "inf": _sub(r"\t(\d+)$", "\tinf")},
     VOCAB: {"truncated": lambda d: d[: len(d) // 3]},
 }
 
@@ -129,6 +139,11 @@ COMMANDS: list[tuple[str, Path, list[str]]] = [
     ("kb-build-conceptnet", CONCEPTNET, ["kb", "build", "IN", "--format", "conceptnet",
                                          "--out", "OUT.json"]),
     ("kb-build-coco", COCO, ["kb", "build", "IN", "--format", "coco-json", "--out", "OUT.json"]),
+    ("kb-build-csv", CSV, ["kb", "build", "IN", "--text-column", "prompt", "--out", "OUT.json"]),
+    ("kb-build-queries", QUERIES, ["kb", "build", "IN", "--format", "query-counts",
+                                   "--out", "OUT.json"]),
+    ("kb-build-procthor", PROCTHOR, ["kb", "build", "IN", "--format", "procthor",
+                                     "--out", "OUT.json"]),
     ("kb-build-vocabulary", VOCAB, ["kb", "build", str(CORPUS), "--vocabulary", "IN",
                                     "--out", "OUT.json"]),
     ("fg-solve", FG, ["fg", "solve", "IN", "--out", "OUT.json"]),
