@@ -257,3 +257,15 @@ def test_closed_stdout_ends_quietly_with_141():
     proc.stdout.close()  # `| head -1`
     assert proc.wait(timeout=60) == 141
     assert proc.stderr.read() == b""
+
+
+@pytest.mark.parametrize(("value", "quoted"), [("nan", "a NaN entry (nan)"),
+                                               ("inf", "an infinite entry (inf)"),
+                                               ("-0.5", "a negative entry (-0.5)")])
+def test_fg_messages_quote_the_bad_value(tmp_path, capsys, value, quoted):
+    text = (DATA / "bp" / "slim_N5.fg").read_text()
+    graph = tmp_path / "bad.fg"
+    graph.write_text(re.sub(r"^0 0\.2195124698718326$", f"0 {value}", text, count=1, flags=re.M))
+    assert main(["fg", "solve", str(graph), "--out", str(tmp_path / "m.json")]) == 2
+    err = capsys.readouterr().err
+    assert quoted in err and "factor 0 over ['0']" in err, err
