@@ -81,6 +81,7 @@ MUTANTS: dict[str, Callable[[Doc], None]] = {
     "wall-outside-map": _append("walls", {"id": "far", "min": [20.0, 0.0], "max": [21.0, 1.0]}),
     "zero-size-wall": _append("walls", {"id": "flat", "min": [2.0, 1.0], "max": [2.0, 1.0]}),
     "huge-map": _set("bounds", {"min": [0.0, 0.0, 0.0], "max": [100000.0, 100000.0, 2.5]}),
+    "wide-map": _set("bounds", {"min": [0.0, 0.0, 0.0], "max": [340.0, 340.0, 2.5]}),
     "flat-map": _set("bounds", {"min": [0.0, 0.0, 0.0], "max": [8.0, 4.0, 0.0]}),
 }
 
@@ -136,3 +137,6 @@ def test_huge_scene_is_refused_before_allocating(tmp_path, capsys):
     assert main(["scene", "check", str(path)]) == 2
     err = capsys.readouterr().err
     assert "above the limit of 5e+07" in err and "MAX_SCENE_CELLS" in err
+    path = _mutant(tmp_path, "wide-map")
+    assert main(["scene", "check", str(path)]) == 2
+    assert "2.31e+09 voxels of 0.05 m, above the limit of 2e+08" in capsys.readouterr().err

@@ -24,8 +24,9 @@ from slim_fg.errors import SceneError, SizeLimitError
 from slim_fg.io_utils import open_text
 from slim_fg.scene.model import Box, Obstacle, RobotConfig, Room, Scene, SceneObject, SensorConfig
 
-#: Largest map image (pixels) read; 1e8 is a 500 m x 500 m map at 5 cm.
-MAX_MAP_CELLS = 10**8
+#: Largest map image (pixels) read: 2.5e7 is a 250 m x 250 m map at 5 cm (the import then peaks
+#: near 2 GB).
+MAX_MAP_CELLS = 25_000_000
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,10 @@ CHECK_GRID_M = 0.1
 #: Largest scene, in cells of the finest grid the search builds (the 5 cm navigation grid):
 #: 5e7 cells is about 350 m x 350 m. Checked before any grid is allocated.
 MAX_SCENE_CELLS = 50_000_000
-#: The cell size :data:`MAX_SCENE_CELLS` counts in [m] (``WorldConfig`` defaults).
+#: Largest scene in 5 cm voxels (the voxel occupancy map): 2e8 is 100 m x 100 m x 2.5 m.
+MAX_SCENE_VOXELS = 200_000_000
+#: The cell size :data:`MAX_SCENE_CELLS` and :data:`MAX_SCENE_VOXELS` count in [m]
+#: (``WorldConfig`` defaults).
 SIZE_CHECK_RESOLUTION_M = 0.05
 #: Smallest room area accepted [m^2] (a room must hold something).
 MIN_ROOM_AREA_M2 = 0.01
@@ -200,18 +203,23 @@ def free_space(scene: Scene, resolution: float = CHECK_GRID_M) -> FreeSpace:
 
 
 def check_size(scene: Scene) -> list[Problem]:
-    """The scene's extent at :data:`SIZE_CHECK_RESOLUTION_M` within :data:`MAX_SCENE_CELLS`."""
-    extent = np.asarray(scene.bounds_max[:2], dtype=np.float64) - scene.bounds_min[:2]
+    """The scene's extent at :data:`SIZE_CHECK_RESOLUTION_M` within the cell and voxel limits."""
+    extent = np.asarray(scene.bounds_max, dtype=np.float64) - scene.bounds_min
     if not np.all(np.isfinite(extent)):
         return [("bounds", "must be finite")]
-    cells = float(np.prod(np.maximum(np.ceil(extent / SIZE_CHECK_RESOLUTION_M), 1.0)))
-    if cells > MAX_SCENE_CELLS:
-        return [(
-            "bounds",
-            f"{extent[0]:.6g} m x {extent[1]:.6g} m is {cells:.3g} cells at "
-            f"{SIZE_CHECK_RESOLUTION_M} m, above the limit of {MAX_SCENE_CELLS:.3g} "
-            "(slim_fg.scene.validation.MAX_SCENE_CELLS, about 350 m x 350 m); split the map",
-        )]
+    counts = np.maximum(np.ceil(extent / SIZE_CHECK_RESOLUTION_M - 1e-9), 1.0)
+    size = " x ".join(f"{v:.6g} m" for v in extent)
+    cells, voxels = float(np.prod(counts[:2])), float(np.prod(counts))
+    for n, limit, what, name, example in (
+        (cells, MAX_SCENE_CELLS, "cells", "MAX_SCENE_CELLS", "about 350 m x 350 m"),
+        (voxels, MAX_SCENE_VOXELS, "voxels", "MAX_SCENE_VOXELS", "100 m x 100 m x 2.5 m"),
+    ):
+        if n > limit:
+            return [(
+                "bounds",
+                f"{size} is {n:.3g} {what} of {SIZE_CHECK_RESOLUTION_M} m, above the limit of "
+                f"{limit:.3g} (slim_fg.scene.validation.{name}, {example}); split the map",
+            )]
     return []
 
 

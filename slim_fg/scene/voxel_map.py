@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from slim_fg.errors import SceneError
 from slim_fg.scene.model import Box, Scene
 from slim_fg.scene.ray_casting import BoxRaycaster
+from slim_fg.scene.validation import MAX_SCENE_VOXELS
 
 #: Default voxel edge [m] (issue 4: 0.05 m).
 DEFAULT_RESOLUTION_M = 0.05
@@ -101,7 +102,7 @@ class WorldGeometry:
             raise SceneError(f"voxel resolution_m must be > 0, got {resolution_m}")
         lo, hi = scene.bounds_min, scene.bounds_max
         shape = np.maximum(np.ceil((hi - lo) / resolution_m - 1e-9).astype(np.int64), 1)
-        if int(np.prod(shape)) > 200_000_000:
+        if int(np.prod(shape)) > MAX_SCENE_VOXELS:
             raise SceneError(
                 f"scene {scene.name!r}: a {resolution_m} m voxel grid over bounds "
                 f"{lo.tolist()}..{hi.tolist()} has {int(np.prod(shape))} voxels; use a coarser "
