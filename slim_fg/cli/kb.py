@@ -231,7 +231,7 @@ def _show(args: argparse.Namespace) -> int:
         sys.stdout.write(json.dumps(payload, allow_nan=False) + "\n")
         return 0
     prov = kb.provenance
-    files = ", ".join(c.get("file", "?") for c in prov.get("corpora", []))
+    files = ", ".join(str(c.get("file", "?")) for c in prov.get("corpora", []))
     print(f"knowledge base {kb.name!r}: {len(kb.classes)} classes; {prov.get('captions', '?')} records from {files}")
     header = ["subject", "object", *RELATIONS, "support"]
     rows = [

@@ -36,6 +36,7 @@ from typing import IO, Any, Literal
 
 from slim_fg.errors import CorpusError
 from slim_fg.knowledge_base.procthor import (
+    MAX_COUNT,
     PlacementRecord,
     load_procthor_mapping,
     looks_like_procthor,
@@ -510,8 +511,9 @@ class CorpusReader:
                 count = float(count_text)
             except ValueError:
                 count = math.nan
-            if not math.isfinite(count) or count < 0:
-                self._bad(str(lineno), f"count must be a non-negative number, got {count_text!r}")
+            if not (math.isfinite(count) and 0 <= count <= MAX_COUNT):
+                self._bad(str(lineno), f"count must be a non-negative number, got "
+                          f"{count_text!r} (at most {MAX_COUNT:g})")
                 continue
             if not query:
                 self._bad(str(lineno), "empty query")
@@ -534,8 +536,9 @@ class CorpusReader:
                 weight = float(weight_text)
             except ValueError:
                 weight = math.nan
-            if not math.isfinite(weight) or weight < 0:
-                self._bad(str(lineno), f"weight must be a non-negative number, got {weight_text!r}")
+            if not (math.isfinite(weight) and 0 <= weight <= MAX_COUNT):
+                self._bad(str(lineno), f"weight must be a non-negative number, got "
+                          f"{weight_text!r} (at most {MAX_COUNT:g})")
                 continue
             start_parts, end_parts = start.split("/"), end.split("/")
             if len(start_parts) < 4 or len(end_parts) < 4 or not start_parts[3] or not end_parts[3]:

@@ -142,11 +142,18 @@ def load_procthor_mapping(path: str | Path | None = None) -> ProcthorMapping:
     return _load_mapping(str(Path(path) if path is not None else default_mapping_path()))
 
 
-def _count(value: Any, where: str, *, maximum: float | None = None) -> float:
+#: Largest count or weight one record may carry, in every corpus format (query counts,
+#: ConceptNet weights, ProcTHOR counts): far above any real corpus, far below where sums
+#: overflow to inf.
+MAX_COUNT = 1e12
+
+
+def _count(value: Any, where: str, *, maximum: float = MAX_COUNT) -> float:
     ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value < 0 or (maximum is not None and value > maximum):
-        bound = f" in [0, {maximum:g}]" if maximum is not None else ""
-        raise CorpusError(f"{where}: expected a non-negative number{bound}, got {value!r:.60}")
+    if not ok or value < 0 or value > maximum:
+        raise CorpusError(
+            f"{where}: expected a non-negative number in [0, {maximum:g}], got {value!r:.60}"
+        )
     return float(value)
 
 

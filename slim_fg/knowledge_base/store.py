@@ -417,7 +417,9 @@ def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
     for p, entry in enumerate(pairs):
         where = f"{source}: pairs[{p}]"
         _require(isinstance(entry, dict), where, "expected an object")
-        i, j = index.get(entry.get("subject"), -1), index.get(entry.get("object"), -1)
+        subject, obj = entry.get("subject"), entry.get("object")
+        i = index.get(subject, -1) if isinstance(subject, str) else -1
+        j = index.get(obj, -1) if isinstance(obj, str) else -1
         _require(i >= 0 and j >= 0 and i < j, where,
                  f"subject/object must be two classes in class order, got "
                  f"{entry.get('subject')!r}, {entry.get('object')!r}")
@@ -439,6 +441,17 @@ def kb_from_dict(data: Any, source: str = "<memory>") -> KnowledgeBase:
     provenance = data.get("provenance", {})
     _require(isinstance(config, dict), f"{source}: config", "expected an object")
     _require(isinstance(provenance, dict), f"{source}: provenance", "expected an object")
+    corpora = provenance.get("corpora", [])
+    _require(isinstance(corpora, list) and all(isinstance(c, dict) for c in corpora),
+             f"{source}: provenance.corpora", "expected a list of objects")
+    sources = provenance.get("sources", {})
+    _require(
+        isinstance(sources, dict) and all(
+            isinstance(v, dict) and isinstance(v.get("weight", 1.0), int | float)
+            and not isinstance(v.get("weight", 1.0), bool)
+            and np.isfinite(v.get("weight", 1.0)) and v.get("weight", 1.0) >= 0
+            for v in sources.values()),
+        f"{source}: provenance.sources", "expected source -> {\"weight\": number >= 0, ...}")
     source_counts = _source_counts(data.get("source_counts", []), index, k, source)
     if isinstance(data.get("provenance"), dict) and isinstance(data["provenance"].get("sources"), dict):
         for source_name in data["provenance"]["sources"]:
@@ -470,7 +483,9 @@ def _source_counts(rows: Any, index: dict[str, int], k: int, source: str) -> dic
         where = f"{source}: source_counts[{r}]"
         _require(isinstance(entry, dict) and isinstance(entry.get("source"), str), where,
                  "expected an object with a 'source' name")
-        i, j = index.get(entry.get("subject"), -1), index.get(entry.get("object"), -1)
+        subject, obj = entry.get("subject"), entry.get("object")
+        i = index.get(subject, -1) if isinstance(subject, str) else -1
+        j = index.get(obj, -1) if isinstance(obj, str) else -1
         _require(i >= 0 and j >= 0 and i < j, where, "subject/object must be two classes in class order")
         vec = np.array(_vector(entry.get("counts"), f"{where}.counts"))
         array = out.setdefault(entry["source"], np.zeros((k, k, N_RELATIONS)))

@@ -27,6 +27,9 @@ from slim_fg.scene.model import Box, Obstacle, RobotConfig, Room, Scene, SceneOb
 #: Largest map image (pixels) read: 2.5e7 is a 250 m x 250 m map at 5 cm (the import then peaks
 #: near 2 GB).
 MAX_MAP_CELLS = 25_000_000
+#: Coarsest map cell [m] and farthest map origin [m] accepted (beyond, sizes lose meaning).
+MAX_RESOLUTION_M = 100.0
+MAX_COORDINATE_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -96,10 +99,17 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
         negate = bool(int(meta.get("negate", 0)))
     except (TypeError, ValueError) as exc:
         raise SceneError(f"{path}: malformed number: {exc}") from None
-    if not (np.isfinite(resolution) and resolution > 0):
-        raise SceneError(f"{path}: resolution: must be a finite number > 0, got {resolution}")
-    if not all(np.isfinite(origin)):
-        raise SceneError(f"{path}: origin: must be finite numbers, got {meta['origin']!r}")
+    if not (np.isfinite(resolution) and 0 < resolution <= MAX_RESOLUTION_M):
+        raise SceneError(
+            f"{path}: resolution: must be a number in (0, {MAX_RESOLUTION_M:g}] m, got {resolution}"
+        )
+    if len(origin) < 2:
+        raise SceneError(f"{path}: origin: expected [x, y, yaw], got {meta['origin']!r}")
+    if not all(np.isfinite(origin)) or max(abs(v) for v in origin) > MAX_COORDINATE_M:
+        raise SceneError(
+            f"{path}: origin: must be finite numbers within +-{MAX_COORDINATE_M:g} m, got "
+            f"{meta['origin']!r}"
+        )
     for key, value in (("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)):
         if not 0.0 <= value <= 1.0:
             raise SceneError(f"{path}: {key}: must be in [0, 1], got {value}")

@@ -111,6 +111,10 @@ def _where(source: str, field: str, line_of: LineFinder | None) -> str:
     return f"{source}:{line}" if line is not None else source
 
 
+#: Largest magnitude of any number in a scene file (metres, seconds, rates): beyond it products
+#: of coordinates overflow and nothing physical is described.
+MAX_NUMBER = 1e9
+
 class _Reader:
     """Field access that raises :class:`SceneError` naming the file, line and field path."""
 
@@ -142,6 +146,8 @@ class _Reader:
             raise self.error(field, f"expected a number, got {value!r}")
         if not math.isfinite(value):
             raise self.error(field, f"expected a finite number, got {value!r}")
+        if abs(value) > MAX_NUMBER:
+            raise self.error(field, f"expected a number within +-{MAX_NUMBER:g}, got {value!r}")
         return float(value)
 
     def vector(self, value: Any, field: str, lengths: tuple[int, ...]) -> np.ndarray:

@@ -265,12 +265,28 @@ def unity_to_world(v: Sequence[float]) -> NDArray[np.float64]:
     return np.array([float(v[0]), float(v[2]), float(v[1])])
 
 
+#: Largest coordinate or size accepted in a graph [m] (a home is tens of metres).
+MAX_COORDINATE_M = 1e4
+
+
+def _vec3(value: Any, what: str) -> NDArray[np.float64]:
+    if not isinstance(value, list | tuple) or len(value) != 3:
+        raise ValueError(f"bounding_box.{what}: expected 3 numbers, got {value!r:.60}")
+    out = unity_to_world(value)
+    if not (np.all(np.isfinite(out)) and np.abs(out).max() <= MAX_COORDINATE_M):
+        raise ValueError(f"bounding_box.{what}: expected finite numbers within "
+                         f"+-{MAX_COORDINATE_M:g} m, got {value!r:.60}")
+    return out
+
+
 def _node_box(node: Mapping[str, Any]) -> Box | None:
     bb = node.get("bounding_box")
     if not bb:
         return None
-    center = unity_to_world(bb["center"])
-    size = np.abs(unity_to_world(bb["size"]))
+    if not isinstance(bb, Mapping):
+        raise ValueError(f"bounding_box: expected an object, got {bb!r:.60}")
+    center = _vec3(bb.get("center"), "center")
+    size = np.abs(_vec3(bb.get("size"), "size"))
     size = np.maximum(size, 0.01)  # floor tiles and posters are flat
     return Box(center=center, size=size)
 
@@ -356,7 +372,7 @@ def _floor_layout(
     for e in edges:
         if e["relation_type"] == "INSIDE" and e["to_id"] in room_ids:
             node = nodes.get(e["from_id"])
-            if node is not None and node.class_name == "floor":
+            if node is not None and node.class_name == "floor" and node.box is not None:
                 floor_room.setdefault(node.id, e["to_id"])
     for node in nodes.values():  # floors with no INSIDE edge: the room whose box holds them
         if node.class_name == "floor" and node.id not in floor_room and node.box is not None:
