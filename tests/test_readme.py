@@ -63,19 +63,23 @@ def _commands(body: str) -> list[list[str]]:
     return argvs
 
 
-RUN = [(line, lang, body) for line, lang, body, mark in BLOCKS if not mark]
+PYTHON = [(line, body) for line, lang, body, mark in BLOCKS if not mark and lang == "python"]
+#: Bash lines one by one (they do not depend on each other), so that test workers share them.
+BASH = [(line, argv) for line, lang, body, mark in BLOCKS if not mark and lang == "bash"
+        for argv in _commands(body)]
 
 
-@pytest.mark.parametrize(("line", "lang", "body"), RUN, ids=[f"README.md:{b[0]}" for b in RUN])
-def test_readme_block_runs(scratch, capsys, line, lang, body):
-    if lang == "python":
-        exec(compile(body, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
-        return
-    for argv in _commands(body):
-        assert argv[0] == "slim-fg", f"README.md:{line}: only slim-fg commands run here: {argv}"
-        code = main(argv[1:])
-        allowed = (0, 1) if argv[1] == "search" else (0,)
-        assert code in allowed, f"{shlex.join(argv)}: exit {code}\n{capsys.readouterr().err}"
+@pytest.mark.parametrize(("line", "body"), PYTHON, ids=[f"README.md:{b[0]}" for b in PYTHON])
+def test_readme_python_block_runs(scratch, line, body):
+    exec(compile(body, f"README.md:{line}", "exec"), {"__name__": "__readme__"})
+
+
+@pytest.mark.parametrize(("line", "argv"), BASH, ids=[" ".join(a[1:3]) for _l, a in BASH])
+def test_readme_command_runs(scratch, capsys, line, argv):
+    assert argv[0] == "slim-fg", f"README.md:{line}: only slim-fg commands run here: {argv}"
+    code = main(argv[1:])
+    allowed = (0, 1) if argv[1] == "search" else (0,)
+    assert code in allowed, f"{shlex.join(argv)}: exit {code}\n{capsys.readouterr().err}"
 
 
 def test_readme_names_only_files_that_exist():
