@@ -56,7 +56,7 @@ exit status:
   130  interrupted (Ctrl-C or kill); no half-written output file
   141  stdout was closed early (e.g. piped into head); nothing on stderr"""
 
-ISSUES_URL = "the slim-fg issue tracker"
+REPORT_TO = "the slim-fg issue tracker"
 
 #: Commands whose output files are all-or-nothing (:func:`slim_fg.io_utils.all_or_nothing`).
 #: ``bench`` is not: it appends each finished episode at once, so that a sweep can resume.
@@ -239,14 +239,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except MemoryError:
         _error(prefix, "out of memory (internal error: a size limit should have caught this; "
-               f"please report it to {ISSUES_URL} with the command line)")
+               f"please report it to {REPORT_TO} with the command line)")
         return EXIT_INTERNAL
     except Exception as exc:
         if args.verbose:
             traceback.print_exc(file=sys.stderr)
         where = "" if args.verbose else "; rerun with slim-fg -v for the traceback"
         _error(prefix, f"internal error: {type(exc).__name__}: {exc}; please report it to "
-               f"{ISSUES_URL} with the command line{where}", kind="")
+               f"{REPORT_TO} with the command line{where}", kind="")
         return EXIT_INTERNAL
 
 
