@@ -20,8 +20,16 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from slim_fg.errors import SceneError
+from slim_fg.errors import SceneError, SizeLimitError
+from slim_fg.io_utils import open_text
 from slim_fg.scene.model import Box, Obstacle, RobotConfig, Room, Scene, SceneObject, SensorConfig
+
+#: Largest map image (pixels) read: 2.5e7 is a 250 m x 250 m map at 5 cm (the import then peaks
+#: near 2 GB).
+MAX_MAP_CELLS = 25_000_000
+#: Coarsest map cell [m] and farthest map origin [m] accepted (beyond, sizes lose meaning).
+MAX_RESOLUTION_M = 100.0
+MAX_COORDINATE_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -73,11 +81,11 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
     from PIL import Image
 
     path = Path(map_yaml_path)
-    with open(path, encoding="utf-8") as handle:
+    with open_text(path) as handle:
         try:
             meta = yaml.safe_load(handle)
         except yaml.YAMLError as exc:
-            raise SceneError(f"{path}: not valid YAML: {exc}") from None
+            raise SceneError(f"{path}: not valid YAML: {' '.join(str(exc).split())}") from None
     if not isinstance(meta, dict):
         raise SceneError(f"{path}: expected a mapping with image, resolution, origin")
     for key in ("image", "resolution", "origin"):
@@ -91,8 +99,20 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
         negate = bool(int(meta.get("negate", 0)))
     except (TypeError, ValueError) as exc:
         raise SceneError(f"{path}: malformed number: {exc}") from None
-    if resolution <= 0:
-        raise SceneError(f"{path}: resolution: must be > 0, got {resolution}")
+    if not (np.isfinite(resolution) and 0 < resolution <= MAX_RESOLUTION_M):
+        raise SceneError(
+            f"{path}: resolution: must be a number in (0, {MAX_RESOLUTION_M:g}] m, got {resolution}"
+        )
+    if len(origin) < 2:
+        raise SceneError(f"{path}: origin: expected [x, y, yaw], got {meta['origin']!r}")
+    if not all(np.isfinite(origin)) or max(abs(v) for v in origin) > MAX_COORDINATE_M:
+        raise SceneError(
+            f"{path}: origin: must be finite numbers within +-{MAX_COORDINATE_M:g} m, got "
+            f"{meta['origin']!r}"
+        )
+    for key, value in (("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)):
+        if not 0.0 <= value <= 1.0:
+            raise SceneError(f"{path}: {key}: must be in [0, 1], got {value}")
     if len(origin) < 2:
         raise SceneError(f"{path}: origin: expected [x, y, yaw], got {meta['origin']!r}")
     if len(origin) > 2 and abs(origin[2]) > 1e-9:
@@ -102,9 +122,18 @@ def read_occupancy_map(map_yaml_path: str | Path) -> OccupancyGrid:
         raise FileNotFoundError(f"{path}: image: no file {image_path}")
     try:
         with Image.open(image_path) as img:
+            if img.width * img.height > MAX_MAP_CELLS:
+                raise SizeLimitError(
+                    f"{path}: image: {img.width} x {img.height} cells, above the limit of "
+                    f"{MAX_MAP_CELLS:.3g} (slim_fg.scene.occupancy.MAX_MAP_CELLS); use a coarser map"
+                )
             image = np.array(img.convert("L"), dtype=np.uint8)
-    except OSError as exc:
+    except SizeLimitError:
+        raise
+    except (OSError, ValueError, Image.DecompressionBombError) as exc:
         raise SceneError(f"{path}: image: cannot read {image_path}: {exc}") from None
+    if image.ndim != 2 or image.size == 0:
+        raise SceneError(f"{path}: image: {image_path} is empty")
     occupancy = image.astype(np.float64) / 255.0 if negate else (255.0 - image) / 255.0
     return OccupancyGrid(
         image=image,
@@ -192,12 +221,14 @@ def scene_from_occupancy_map(
             grid.origin[1] + (rows - rr.ravel() - 0.5) * grid.resolution,
         ]
     )
+    furniture = np.zeros_like(blocked)
     for obj in objects:
         if obj.is_target:
             continue
         pts = np.column_stack([centers, np.full(len(centers), obj.box.center[2])])
         inside = obj.box.contains(pts, margin=grid.resolution).reshape(rows, cols)
         blocked &= ~inside
+        furniture |= inside
     obstacles = []
     for k, (r, c, h, w) in enumerate(merge_cells_into_rectangles(blocked)):
         if h * w < min_cells:
@@ -215,7 +246,8 @@ def scene_from_occupancy_map(
         )
     if start_pose is None:
         robot_cfg = robot or RobotConfig()
-        clearance = ndimage.distance_transform_edt(grid.free & ~blocked)
+        # the start keeps clear of walls and of every object the caller gave
+        clearance = ndimage.distance_transform_edt(grid.free & ~blocked & ~furniture)
         best = np.unravel_index(int(np.argmax(clearance)), clearance.shape)
         r, c = int(best[0]), int(best[1])
         if clearance[r, c] * grid.resolution < robot_cfg.radius_m:

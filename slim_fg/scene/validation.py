@@ -34,6 +34,16 @@ OVERLAP_TOLERANCE_M = 0.05
 SUPPORT_TOLERANCE_M = 0.05
 #: Cell size of the coarse grid used for the start-pose connectivity and visibility checks [m].
 CHECK_GRID_M = 0.1
+#: Largest scene, in cells of the finest grid the search builds (the 5 cm navigation grid):
+#: 5e7 cells is about 350 m x 350 m. Checked before any grid is allocated.
+MAX_SCENE_CELLS = 50_000_000
+#: Largest scene in 5 cm voxels (the voxel occupancy map): 2e8 is 100 m x 100 m x 2.5 m.
+MAX_SCENE_VOXELS = 200_000_000
+#: The cell size :data:`MAX_SCENE_CELLS` and :data:`MAX_SCENE_VOXELS` count in [m]
+#: (``WorldConfig`` defaults).
+SIZE_CHECK_RESOLUTION_M = 0.05
+#: Smallest room area accepted [m^2] (a room must hold something).
+MIN_ROOM_AREA_M2 = 0.01
 #: Obstacle kinds that count as walls for the overlap check.
 WALL_KINDS = ("wall", "door_frame")
 
@@ -192,6 +202,48 @@ def free_space(scene: Scene, resolution: float = CHECK_GRID_M) -> FreeSpace:
     )
 
 
+def check_size(scene: Scene) -> list[Problem]:
+    """The scene's extent at :data:`SIZE_CHECK_RESOLUTION_M` within the cell and voxel limits."""
+    extent = np.asarray(scene.bounds_max, dtype=np.float64) - scene.bounds_min
+    if not np.all(np.isfinite(extent)):
+        return [("bounds", "must be finite")]
+    counts = np.maximum(np.ceil(extent / SIZE_CHECK_RESOLUTION_M - 1e-9), 1.0)
+    size = " x ".join(f"{v:.6g} m" for v in extent)
+    cells, voxels = float(np.prod(counts[:2])), float(np.prod(counts))
+    for n, limit, what, name, example in (
+        (cells, MAX_SCENE_CELLS, "cells", "MAX_SCENE_CELLS", "about 350 m x 350 m"),
+        (voxels, MAX_SCENE_VOXELS, "voxels", "MAX_SCENE_VOXELS", "100 m x 100 m x 2.5 m"),
+    ):
+        if n > limit:
+            return [(
+                "bounds",
+                f"{size} is {n:.3g} {what} of {SIZE_CHECK_RESOLUTION_M} m, above the limit of "
+                f"{limit:.3g} (slim_fg.scene.validation.{name}, {example}); split the map",
+            )]
+    return []
+
+
+def check_names(scene: Scene) -> list[Problem]:
+    """Room ids unlike every object / obstacle id and every target class (the search's names)."""
+    taken = {o.id for o in scene.objects} | {o.id for o in scene.obstacles}
+    taken |= {t.class_name for t in scene.targets()}
+    return [
+        (f"rooms.{r.id}", f"id {r.id!r} is also the id of an object or obstacle, or a target "
+         "class; room ids must differ from them")
+        for r in scene.rooms
+        if r.id in taken
+    ]
+
+
+def check_rooms(scene: Scene) -> list[Problem]:
+    """Every room has an area of at least :data:`MIN_ROOM_AREA_M2`."""
+    return [
+        (f"rooms.{r.id}", f"area {r.area_m2:.3g} m2 is degenerate (< {MIN_ROOM_AREA_M2} m2)")
+        for r in scene.rooms
+        if not r.area_m2 >= MIN_ROOM_AREA_M2
+    ]
+
+
 def check_bounds(scene: Scene) -> list[Problem]:
     """Obstacles, objects, placements and rooms inside the bounds."""
     problems: list[Problem] = []
@@ -321,8 +373,13 @@ def scene_problems(scene: Scene, vocabulary: Vocabulary | None = None) -> list[P
     ``vocabulary`` is accepted for callers that pass one; no check here needs it.
     """
     del vocabulary
+    size = check_size(scene)
+    if size:
+        return size  # the other checks rasterise the scene: not at this size
     return (
-        check_bounds(scene)
+        check_names(scene)
+        + check_rooms(scene)
+        + check_bounds(scene)
         + check_wall_overlaps(scene)
         + check_supports(scene)
         + check_start_pose(scene)
