@@ -165,7 +165,7 @@ def start_kb_build(tmp_path: Path) -> subprocess.Popen:
 def test_ctrl_c_during_kb_build_with_two_jobs(tmp_path):
     proc = start_kb_build(tmp_path)
     try:
-        assert_interrupted(proc, "kb")
+        assert_interrupted(proc, "kb build")
         assert list(tmp_path.glob("*.json")) == [] and list(tmp_path.glob(".kb.json*")) == []
     finally:
         if proc.poll() is None:

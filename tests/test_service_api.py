@@ -321,7 +321,7 @@ def test_upload_limits(tmp_path):
         assert "PNG or PGM" in _error(http.post("/sessions", json=body), 422, "occupancy_map.image_base64")
         document = yaml.safe_load(SCENE.read_text())
         document["bounds"]["max"] = [800.0, 400.0, 2.5]
-        assert "more than the limit" in _error(
+        assert "limit" in _error(  # the scene size guard (validation) or the service's own
             http.post("/sessions", json={"target": "cup", "scene_document": document}),
             422, "scene_document")
         document["bounds"] = "everywhere"

@@ -12,7 +12,6 @@ import sys
 import threading
 
 import httpx
-import pytest
 from service_helpers import ROOT, SCENE, live_server, simulated_app, start_serve
 
 from slim_fg.search.episode import run_episode
@@ -134,9 +133,7 @@ def test_ros2_example_compiles_and_serve_help_states_exit_codes(capsys):
     py_compile.compile(str(EXAMPLES / "ros2_node.py"), doraise=True)
     from slim_fg.cli.main import main
 
-    with pytest.raises(SystemExit) as stop:
-        main(["serve", "--help"])
-    assert stop.value.code == 0
+    assert main(["serve", "--help"]) == 0
     printed = " ".join(capsys.readouterr().out.split())
     for option in ("--host", "--port", "--token", "--data-dir", "--simulate"):
         assert option in printed

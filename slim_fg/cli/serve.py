@@ -30,9 +30,10 @@ def register(subparsers: Any) -> None:
         "/sessions/ID/observations, GET /sessions/ID/next_view, GET /sessions/ID/belief, "
         "DELETE /sessions/ID, GET /health; the live page is /sessions/ID/view and the OpenAPI "
         "schema /openapi.json (docs/service.md).",
-        epilog="exit status: 0 when stopped (Ctrl-C or SIGTERM); 2 on bad input (a "
-        "non-loopback --host without a token, a missing --simulate scene or --data-dir, a port "
-        "that cannot be bound).",
+        epilog="exit status: 0 when stopped (Ctrl-C or SIGTERM end a service normally, where "
+        "other commands exit 130); 2 on bad input (a non-loopback --host without a token, a "
+        "missing --simulate scene or --data-dir, a port that cannot be bound); 3 internal error "
+        "(one line; the traceback with slim-fg -v).",
     )
     parser.add_argument(
         "--host", default=DEFAULT_HOST,
