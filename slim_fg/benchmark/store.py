@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import math
 import os
 import tempfile
 import time
@@ -33,15 +34,17 @@ ARCHIVE_DIR = "archive"
 
 
 def jsonable(value: Any) -> Any:
-    """``value`` with numpy scalars/arrays turned into plain Python (for ``json.dumps``)."""
+    """``value`` with numpy scalars/arrays turned into plain Python (for ``json.dumps``); a
+    non-finite number inside a list (a blind turn's NaN view mass) becomes None. Top-level fields
+    are left as they are: :func:`~slim_fg.benchmark.harness.make_record` checks those."""
     if isinstance(value, np.ndarray):
-        return value.tolist()
+        value = value.tolist()
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Mapping):
         return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [jsonable(v) for v in value]
+        return [None if isinstance(v, float) and not math.isfinite(v) else jsonable(v) for v in value]
     return value
 
 
