@@ -35,7 +35,7 @@ from dataclasses import replace
 
 from slim_fg.errors import SlimError
 from slim_fg.location_belief import ContextConfig, MeasurementConfig
-from slim_fg.search.agent import AgentConfig
+from slim_fg.search.agent_config import AgentConfig
 from slim_fg.search.episode import EpisodeConfig
 
 __all__ = ["ABLATIONS", "UnknownVariantError", "episode_config", "parse_variant"]
