@@ -135,17 +135,20 @@ def run_dask(
     from dask.distributed import Client, LocalCluster
     from dask.distributed import as_completed as dask_as_completed
 
-    # Dask logs its own INFO lines (cluster start, every connection); keep them for -v only.
+    # Dask logs its own INFO lines (cluster start, every connection) and, when a Ctrl-C stops
+    # workers mid-episode, ERROR tracebacks from its nannies: keep them for -v only (a failed
+    # episode is reported through its future, not through Dask's log).
     verbose = logging.getLogger().getEffectiveLevel() <= logging.INFO
-    logging.getLogger("distributed").setLevel(logging.INFO if verbose else logging.ERROR)
+    quiet = logging.INFO if verbose else logging.CRITICAL
+    logging.getLogger("distributed").setLevel(quiet)
     cluster = None
     if scheduler is None:
         cluster = LocalCluster(
             n_workers=jobs,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
-            silence_logs=logging.INFO if verbose else logging.ERROR,
+            dashboard_address=":0",  # no fixed port: two sweeps at once do not collide
+            silence_logs=quiet,
         )
         client = Client(cluster)
     else:
