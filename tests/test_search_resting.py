@@ -89,3 +89,16 @@ def test_spread_keeps_each_particles_mass_on_its_own_surface_and_off_seen_cells(
     _, uniform = resting.spread(np.array([top]), np.array([1.0]), 0.5, 1.0)
     far = ~near & ~seen
     assert np.allclose(uniform[far], uniform[far][0]) and uniform[far][0] > 0.0
+
+
+def test_spread_pooled_into_cells_keeps_the_mass_and_its_place(world: SearchWorld) -> None:
+    resting = ObservableResting(world, "cup", MeasurementConfig())
+    points = resting.points[resting.observable]
+    particles = points[[0, len(points) // 2, -1]]
+    fine_xyz, fine = resting.spread(particles, np.array([0.5, 0.3, 0.2]), 0.5, 0.02)
+    cells_xyz, cells = resting.spread(particles, np.array([0.5, 0.3, 0.2]), 0.5, 0.02, cell_m=0.4)
+    assert cells.sum() == pytest.approx(1.0) and cells_xyz.shape[0] < 0.5 * fine_xyz.shape[0]
+    # the mass-weighted mean position is the same (a cell's centroid is its points' mean)
+    assert np.allclose(cells @ cells_xyz, fine @ fine_xyz, atol=0.1)
+    # cells never mix surfaces of different heights
+    assert set(np.round(cells_xyz[:, 2], 3)) <= set(np.round(fine_xyz[:, 2], 3))

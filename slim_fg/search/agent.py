@@ -409,6 +409,7 @@ class SearchAgent:
             target.weights,
             self.config.spread_bandwidth_m,
             self.config.spread_uniform_share,
+            self.config.spread_cell_m,
         )
         return ParticleCloud(points, weights)
 

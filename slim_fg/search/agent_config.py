@@ -65,6 +65,8 @@ class AgentConfig:
         ``spread_uniform_share`` uniform) instead of on the M particles themselves.
     spread_bandwidth_m : kernel standard deviation of that spread [m].
     spread_uniform_share : share of the mass spread uniformly over the unseen lattice.
+    spread_cell_m : 0 scores views on the lattice points themselves; > 0 pools them into cells of
+        this side [m] first (faster planning, coarser scores).
     """
 
     filter: ParticleFilterConfig = field(default_factory=ParticleFilterConfig)
@@ -87,6 +89,7 @@ class AgentConfig:
     lattice_scoring: bool = True
     spread_bandwidth_m: float = 0.5
     spread_uniform_share: float = 0.02
+    spread_cell_m: float = 0.0
 
     def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
         """This config with the belief's measurement model set to a detector's own rates."""
@@ -104,6 +107,8 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
         if not self.spread_bandwidth_m > 0.0:
             raise ValueError(f"AgentConfig.spread_bandwidth_m must be > 0, got {self.spread_bandwidth_m}")
+        if not self.spread_cell_m >= 0.0:
+            raise ValueError(f"AgentConfig.spread_cell_m must be >= 0, got {self.spread_cell_m}")
         if not 0.0 <= self.spread_uniform_share <= 1.0:
             raise ValueError(
                 f"AgentConfig.spread_uniform_share must be in [0, 1], got {self.spread_uniform_share}"

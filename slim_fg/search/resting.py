@@ -63,6 +63,7 @@ class ObservableResting:
         ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
         self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
         self._tree: Any = None
+        self._cell_cache: dict[float, tuple[NDArray[np.float64], NDArray[np.intp]]] = {}
 
     def add_view(self, observation: Observation) -> None:
         """Fold one view into the evidence map (only views without a target detection count)."""
@@ -85,6 +86,7 @@ class ObservableResting:
         weights: NDArray[np.float64],
         bandwidth_m: float,
         uniform_share: float,
+        cell_m: float = 0.0,
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The belief as mass on the observable lattice, for scoring views (the planner's cloud).
 
@@ -102,6 +104,8 @@ class ObservableResting:
         weights : (M,) normalised particle weights.
         bandwidth_m : kernel standard deviation [m].
         uniform_share : share of the mass spread uniformly (x evidence) over the observable points.
+        cell_m : > 0 pools the result into squares of this side [m] per surface height (the
+            cells' centroids carry their points' mass): fewer points for the planner to test.
 
         Returns
         -------
@@ -131,7 +135,30 @@ class ObservableResting:
             mass = evidence.copy()
             spread_total = float(mass.sum())
         mass = mass + uniform_share * spread_total * evidence / max(float(evidence.sum()), 1e-300)
-        return points, mass / float(mass.sum())
+        mass = mass / float(mass.sum())
+        if cell_m > 0.0:
+            centroids, group = self._cells(cell_m)
+            return centroids, np.bincount(group, weights=mass, minlength=centroids.shape[0]).astype(np.float64)
+        return points, mass
+
+    def _cells(self, cell_m: float) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Observable points pooled into ``cell_m`` squares per surface height: the cells'
+        centroids (G, 3) and each point's cell (Q,). Cached per size."""
+        cached = self._cell_cache.get(cell_m)
+        if cached is None:
+            points = self.points[np.flatnonzero(self.observable)]
+            key = np.column_stack(
+                [np.floor(points[:, :2] / cell_m), np.round(points[:, 2] / 0.05)]
+            ).astype(np.int64)
+            _, group = np.unique(key, axis=0, return_inverse=True)
+            group = group.reshape(-1)
+            count = np.bincount(group).astype(np.float64)
+            centroids = np.column_stack(
+                [np.bincount(group, weights=points[:, d]) / count for d in range(3)]
+            )
+            cached = (centroids, group)
+            self._cell_cache[cell_m] = cached
+        return cached
 
     def _spread_tree(self) -> Any:
         if self._tree is None:
