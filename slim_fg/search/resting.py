@@ -42,6 +42,7 @@ EVIDENCE_RADIUS_M = 0.3
 #: many times more than horizontal ones: a particle on a table top spreads over the table top,
 #: not onto the floor under it (tops and floor differ by >= 0.3 m in height, 3 m here).
 SPREAD_HEIGHT_SCALE = 10.0
+_SPREAD_SCALE = np.array([1.0, 1.0, SPREAD_HEIGHT_SCALE])  # x, y, z weights of a spread distance
 
 
 class ObservableResting:
@@ -62,6 +63,7 @@ class ObservableResting:
         self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
         ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
         self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
+        self._observable_index = np.flatnonzero(self.observable)  # (Q,) the lattice points E can see
         self._tree: Any = None
         self._cell_cache: dict[float, tuple[NDArray[np.float64], NDArray[np.intp]]] = {}
 
@@ -112,20 +114,20 @@ class ObservableResting:
         ``(points (Q, 3), weights (Q,))``: observable lattice points and their normalised mass
         (the particles themselves if no lattice point is observable).
         """
-        index = np.flatnonzero(self.observable)
+        index = self._observable_index
         w = np.asarray(weights, dtype=np.float64).reshape(-1)
         x = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
         if index.size == 0 or x.shape[0] == 0:
             return x, w
         points = self.points[index]
         evidence = np.exp(self.log_map[index])
-        scale = np.array([1.0, 1.0, SPREAD_HEIGHT_SCALE])
         tree = self._spread_tree()
-        neighbours = tree.query_ball_point(x * scale, 2.0 * bandwidth_m)
+        scaled = x * _SPREAD_SCALE
+        neighbours = tree.query_ball_point(scaled, 2.0 * bandwidth_m)
         counts = np.fromiter((len(n) for n in neighbours), dtype=np.intp, count=len(neighbours))
         owner = np.repeat(np.arange(x.shape[0]), counts)
         point = np.fromiter((i for n in neighbours for i in n), dtype=np.intp, count=int(counts.sum()))
-        d2 = np.sum((points[point] * scale - x[owner] * scale) ** 2, axis=1)
+        d2 = np.sum((tree.data[point] - scaled[owner]) ** 2, axis=1)  # tree.data: scaled points
         kernel = np.exp(-0.5 * d2 / bandwidth_m**2) * evidence[point]
         total = np.bincount(owner, weights=kernel, minlength=x.shape[0])
         share = np.where(total[owner] > 0.0, kernel / np.where(total[owner] > 0.0, total[owner], 1.0), 0.0)
@@ -146,7 +148,7 @@ class ObservableResting:
         centroids (G, 3) and each point's cell (Q,). Cached per size."""
         cached = self._cell_cache.get(cell_m)
         if cached is None:
-            points = self.points[np.flatnonzero(self.observable)]
+            points = self.points[self._observable_index]
             key = np.column_stack(
                 [np.floor(points[:, :2] / cell_m), np.round(points[:, 2] / 0.05)]
             ).astype(np.int64)
@@ -164,8 +166,7 @@ class ObservableResting:
         if self._tree is None:
             from scipy.spatial import cKDTree
 
-            scale = np.array([1.0, 1.0, SPREAD_HEIGHT_SCALE])
-            self._tree = cKDTree(self.points[np.flatnonzero(self.observable)] * scale)
+            self._tree = cKDTree(self.points[self._observable_index] * _SPREAD_SCALE)
         return self._tree
 
     # --- RestingSurfaces ----------------------------------------------------------------------
