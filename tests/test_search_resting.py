@@ -85,10 +85,28 @@ def test_spread_keeps_each_particles_mass_on_its_own_surface_and_off_seen_cells(
     assert (moved & seen).any() and (moved & ~seen).any()
     assert np.allclose(ratio[seen[moved]], CELL_MISS * ratio[~seen[moved]][0])
     assert after[~on_top].sum() == pytest.approx(0.3)  # the particle keeps its mass
-    # the uniform share: every unseen observable point gets the same floor of mass
+    # the uniform share, like the prior: top_share of it spread evenly over the unseen tops, the
+    # rest evenly over the unseen floor
     _, uniform = resting.spread(np.array([top]), np.array([1.0]), 0.5, 1.0)
     far = ~near & ~seen
-    assert np.allclose(uniform[far], uniform[far][0]) and uniform[far][0] > 0.0
+    for kind in (on_top, ~on_top):
+        part = uniform[far & kind]
+        assert part.size and np.allclose(part, part[0]) and part[0] > 0.0
+
+
+def test_spread_uniform_share_goes_to_tops_in_top_share(world: SearchWorld) -> None:
+    points = world.resting_points("cup")[world.observable_mask("cup")]
+    on_top = np.flatnonzero(world.observable_mask("cup")) >= world.floor_points.shape[0]
+    for top_share in (0.5, 0.98):
+        resting = ObservableResting(world, "cup", MeasurementConfig.for_detector(1.0, 0.0), top_share)
+        # all the mass uniform (share 1 against a particle of weight ~0): tops get top_share of it
+        _, mass = resting.spread(points[:1], np.array([1.0]), 0.5, 1e6)
+        assert mass[on_top].sum() == pytest.approx(top_share, abs=1e-4)
+        drawn = resting.sample(4000, np.random.default_rng(5))
+        share = np.mean(drawn[:, 2] > points[~on_top][0, 2] + 0.2)
+        assert abs(share - top_share) < 4 * np.sqrt(top_share * (1 - top_share) / 4000) + 1e-9
+    with pytest.raises(ValueError, match="top_share"):
+        ObservableResting(world, "cup", MeasurementConfig(), 1.5)
 
 
 def test_spread_pooled_into_cells_keeps_the_mass_and_its_place(world: SearchWorld) -> None:

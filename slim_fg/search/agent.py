@@ -14,7 +14,6 @@ from __future__ import annotations
 import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -35,7 +34,7 @@ from slim_fg.scene.navigation import DistanceField
 from slim_fg.search.agent_config import AgentConfig  # re-export
 from slim_fg.search.methods import SearchMethod
 from slim_fg.search.resting import ObservableResting
-from slim_fg.search.world import SearchWorld
+from slim_fg.search.world import TOP_SHARE, SearchWorld
 from slim_fg.view_planning.geometry import (  # re-export: look_at_pitch lives there now
     MAX_PITCH_RAD,  # noqa: F401
     SensorGeometry,
@@ -99,8 +98,11 @@ class SearchAgent:
         target_space: Any = world.sample_free
         self.environment = world.environment()
         if cfg.resting:
-            self.resting = ObservableResting(world, target.class_name, cfg.filter.measurement)
-            target_space = partial(world.sample_observable, target.class_name)
+            top_share = cfg.top_share if size_class == "small" else TOP_SHARE
+            self.resting = ObservableResting(
+                world, target.class_name, cfg.filter.measurement, top_share
+            )
+            target_space = self.resting.sample
             self.environment = replace(self.environment, resting={target.name: self.resting})
         self.beliefs: dict[str, ObjectParticles] = initialize_beliefs(
             [target], {target.name: "unknown"}, free_space=target_space, config=cfg.init, rng=rng

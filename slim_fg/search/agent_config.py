@@ -67,6 +67,12 @@ class AgentConfig:
     spread_uniform_share : share of the mass spread uniformly over the unseen lattice.
     spread_cell_m : 0 scores views on the lattice points themselves; > 0 pools them into cells of
         this side [m] first (faster planning, coarser scores).
+    top_share : with ``resting``, for a small target (cup, laptop, coffee machine), the share of
+        its uniform prior, of its uniform re-draws and of the spread's uniform part that lies on
+        furniture tops (the rest on the floor; mid and large targets keep ``world.TOP_SHARE``).
+        The floor is 75-90 % of a home's resting lattice, but small objects stand on furniture:
+        in the bundled captions 22 of 1146 "small object on floor / furniture" matches name the
+        floor (``tools/floor_share.py``), so 0.98. The previous release used 0.5.
     """
 
     filter: ParticleFilterConfig = field(default_factory=ParticleFilterConfig)
@@ -90,6 +96,7 @@ class AgentConfig:
     spread_bandwidth_m: float = 0.5
     spread_uniform_share: float = 0.02
     spread_cell_m: float = 0.0
+    top_share: float = 0.98
 
     def with_detector(self, p_true_positive: float, p_false_positive: float) -> AgentConfig:
         """This config with the belief's measurement model set to a detector's own rates."""
@@ -107,6 +114,8 @@ class AgentConfig:
             raise ValueError(f"AgentConfig.stop_rule must be one of {STOP_RULES}, got {self.stop_rule!r}")
         if not self.spread_bandwidth_m > 0.0:
             raise ValueError(f"AgentConfig.spread_bandwidth_m must be > 0, got {self.spread_bandwidth_m}")
+        if not 0.0 <= self.top_share <= 1.0:
+            raise ValueError(f"AgentConfig.top_share must be in [0, 1], got {self.top_share}")
         if not self.spread_cell_m >= 0.0:
             raise ValueError(f"AgentConfig.spread_cell_m must be >= 0, got {self.spread_cell_m}")
         if not 0.0 <= self.spread_uniform_share <= 1.0:

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from slim_fg.location_belief import MeasurementConfig
 from slim_fg.observation import Observation
-from slim_fg.search.world import SearchWorld
+from slim_fg.search.world import TOP_SHARE, SearchWorld
 
 __all__ = ["EVIDENCE_RADIUS_M", "SPREAD_HEIGHT_SCALE", "ObservableResting"]
 
@@ -53,17 +53,34 @@ class ObservableResting:
     world : the agent's map.
     class_name : the target's class (E and the range depend on it).
     measurement : the belief's measurement model (P_FN, P_TN of a negative view).
+    top_share : share of uniform draws (and of the spread's uniform part) on furniture tops; the
+        rest goes to the floor (see ``AgentConfig.top_share``).
     """
 
-    def __init__(self, world: SearchWorld, class_name: str, measurement: MeasurementConfig) -> None:
+    def __init__(
+        self,
+        world: SearchWorld,
+        class_name: str,
+        measurement: MeasurementConfig,
+        top_share: float = TOP_SHARE,
+    ) -> None:
+        if not 0.0 <= top_share <= 1.0:
+            raise ValueError(f"top_share must be in [0, 1], got {top_share}")
         self.world = world
         self.class_name = class_name
+        self.top_share = float(top_share)
         self.points = world.resting_points(class_name)  # (F, 3) the lattice at centre height
         self.observable = world.observable_mask(class_name)  # (F,)
         self.log_map = np.zeros(self.points.shape[0])  # (F,) log-likelihood of the views so far
         ratio = measurement.p_fn / measurement.p_tn if measurement.p_tn > 0 else 1.0
         self.negative_log_ratio = float(np.log(max(ratio, CELL_MISS)))
         self._observable_index = np.flatnonzero(self.observable)  # (Q,) the lattice points E can see
+        on_top = self._observable_index >= world.floor_points.shape[0]  # free_points: floor first
+        n_top, n_floor = int(on_top.sum()), int((~on_top).sum())
+        if n_top == 0 or n_floor == 0:  # one kind only: uniform over what there is
+            self._uniform_prior = np.ones(on_top.size)
+        else:  # (Q,) uniform over each kind, top_share of the total on the tops
+            self._uniform_prior = np.where(on_top, self.top_share / n_top, (1.0 - self.top_share) / n_floor)
         self._tree: Any = None
         self._cell_cache: dict[float, tuple[NDArray[np.float64], NDArray[np.intp]]] = {}
 
@@ -96,8 +113,8 @@ class ObservableResting:
         ``bandwidth_m`` of it (Gaussian kernel of that std, heights scaled by
         :data:`SPREAD_HEIGHT_SCALE`), in proportion to kernel x the evidence map there, so a
         particle keeps its mass (it already carries its own evidence) but moves it off the cells a
-        view has emptied; then ``uniform_share`` of the total is added uniformly x evidence over
-        all observable points. A view scored on this cloud sees the area the particles stand for,
+        view has emptied; then ``uniform_share`` of the total is added like the prior (``top_share``
+        of it uniform over the observable tops, the rest over the floor) x evidence. A view scored on this cloud sees the area the particles stand for,
         not how many of 100 samples happen to fall in its E.
 
         Parameters
@@ -136,7 +153,8 @@ class ObservableResting:
         if spread_total <= 0.0:
             mass = evidence.copy()
             spread_total = float(mass.sum())
-        mass = mass + uniform_share * spread_total * evidence / max(float(evidence.sum()), 1e-300)
+        uniform = self._uniform_prior * evidence
+        mass = mass + uniform_share * spread_total * uniform / max(float(uniform.sum()), 1e-300)
         mass = mass / float(mass.sum())
         if cell_m > 0.0:
             centroids, group = self._cells(cell_m)
@@ -171,9 +189,9 @@ class ObservableResting:
 
     # --- RestingSurfaces ----------------------------------------------------------------------
     def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
-        """``n`` observable resting points, uniform over them (like the prior; the evidence map
-        then weights them)."""
-        return self.world.sample_observable(self.class_name, n, rng)
+        """``n`` observable resting points, drawn like the prior (``top_share`` on tops; the
+        evidence map then weights them)."""
+        return self.world.sample_observable(self.class_name, n, rng, self.top_share)
 
     def snap(self, points: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """The nearest observable resting point of each point (within 0.6 m), see ``snap_to_observable``."""

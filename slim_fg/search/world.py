@@ -326,13 +326,17 @@ class SearchWorld:
         return self.resting_points(class_name)[self.observable_mask(class_name)]
 
     def sample_observable(
-        self, class_name: str, n: int, rng: np.random.Generator
+        self,
+        class_name: str,
+        n: int,
+        rng: np.random.Generator,
+        top_share: float = TOP_SHARE,
     ) -> NDArray[np.float64]:
         """``n`` observable resting points (n, 3) [m], drawn like :meth:`sample_free`.
 
-        :data:`TOP_SHARE` of the draws on observable furniture-top points, the rest on
-        observable floor points, uniform over each (all on one kind if the other has none);
-        :meth:`sample_free` if no resting point is observable.
+        ``top_share`` of the draws (default :data:`TOP_SHARE`) on observable furniture-top
+        points, the rest on observable floor points, uniform over each (all on one kind if the
+        other has none); :meth:`sample_free` if no resting point is observable.
         """
         mask = self.observable_mask(class_name)
         points = self.resting_points(class_name)
@@ -344,7 +348,7 @@ class SearchWorld:
         if floor.shape[0] == 0 or top.shape[0] == 0:
             both = floor if top.shape[0] == 0 else top
             return both[rng.integers(0, both.shape[0], size=n)]
-        on_top = rng.random(n) < TOP_SHARE
+        on_top = rng.random(n) < top_share
         out = floor[rng.integers(0, floor.shape[0], size=n)]
         out[on_top] = top[rng.integers(0, top.shape[0], size=int(on_top.sum()))]
         return out
