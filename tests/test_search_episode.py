@@ -175,3 +175,22 @@ def test_apartment_episode_finds_the_cup_with_the_bundled_kb():
         assert result["found_object"] == "cup"
         assert result["views"] <= 10
     assert result["oracle_path_length_m"] <= result["path_length_m"] + 1e-9
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [("top_share", 1.5), ("top_share", -0.1), ("spread_cell_m", -1.0), ("spread_bandwidth_m", 0.0),
+     ("spread_uniform_share", 2.0), ("stop_rule", "never")],
+)
+def test_agent_config_rejects_out_of_range_settings(field: str, value: object) -> None:
+    with pytest.raises(ValueError, match=f"AgentConfig.{field}"):
+        AgentConfig(**{field: value})  # type: ignore[arg-type]
+
+
+def test_small_targets_prior_lies_on_furniture_tops_in_top_share() -> None:
+    _, world = load_world(TWO_ROOMS)
+    floor_height = world.resting_points("cup")[0, 2]
+    for share in (0.5, 0.98):
+        agent = SearchAgent.create(world, "cup", method="uds", config=AgentConfig(top_share=share), seed=3)
+        on_top = agent.target_belief.positions[:, 2] > floor_height + 0.2
+        assert abs(on_top.mean() - share) < 4 * np.sqrt(share * (1 - share) / on_top.size) + 0.02
