@@ -395,15 +395,19 @@ class EffectiveRegion:
             sub = pts[cols]
             for k0 in range(0, n, chunk_poses):  # chunks, not poses
                 o, R = origins[k0 : k0 + chunk_poses], rotations[k0 : k0 + chunk_poses]
-                delta = sub[None, :, :] - o[:, None, :]  # (k, mc, 3) [m]
-                cam = np.matmul(delta, R)  # camera frame, (k, mc, 3) [m]
-                squared = np.einsum("kmj,kmj->km", delta, delta)
+                # Horizontal range first (two coordinates, a lower bound of the 3-D distance):
+                # a pose's range disc holds a few per cent of a home's points, so the 3-D
+                # range and frustum tests below run on those pairs only.
+                dx = sub[None, :, 0] - o[:, None, 0]  # (k, mc) [m]
+                dy = sub[None, :, 1] - o[:, None, 1]
+                pose, col = np.nonzero(dx * dx + dy * dy <= hi2)
+                delta = sub[col] - o[pose]  # (s, 3) [m]
+                cam = np.einsum("sj,sjc->sc", delta, R[pose])  # camera frame, (s, 3) [m]
+                squared = np.einsum("sj,sj->s", delta, delta)
                 near = (squared >= lo2) & (squared <= hi2)
-                near &= np.abs(cam[..., 1]) <= cam[..., 0] * tan_h + tol
-                near &= np.abs(cam[..., 2]) <= cam[..., 0] * tan_v + tol
-                flat = np.flatnonzero(near)
-                pose, col = np.divmod(flat, cols.size)
-                pose += k0
+                near &= np.abs(cam[:, 1]) <= cam[:, 0] * tan_h + tol
+                near &= np.abs(cam[:, 2]) <= cam[:, 0] * tan_v + tol
+                pose, col = pose[near] + k0, col[near]
                 delta = sub[col] - origins[pose]
                 seen = self._pairs_in_region(origins, rotations, pose, delta, canonical, size_class)
                 inside[pose[seen], cols[col[seen]]] = True
