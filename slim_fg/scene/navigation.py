@@ -310,6 +310,12 @@ class NavigationGrid:
             (np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n)
         ).tocsr()
 
+    @cached_property
+    def _undirected_graph(self) -> Any:
+        """:attr:`graph` with every edge in both directions (a move's reverse has the same
+        length), built once: Dijkstra with ``directed=False`` would rebuild it on every call."""
+        return self.graph.maximum(self.graph.T).tocsr()
+
     def distances_from(self, start_xy: NDArray[np.float64], *, snap: bool = True) -> DistanceField:
         """Path lengths from ``start_xy`` to every cell, in one Dijkstra sweep.
 
@@ -341,7 +347,7 @@ class NavigationGrid:
         cell = self.cell_of(start)[0][0]
         source = int(cell[0] * self.shape[1] + cell[1])
         dist, predecessors = dijkstra(
-            self.graph, directed=False, indices=source, return_predecessors=True
+            self._undirected_graph, directed=True, indices=source, return_predecessors=True
         )
         return DistanceField(
             grid=self,
