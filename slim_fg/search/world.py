@@ -30,8 +30,9 @@ from slim_fg.view_planning.geometry import MAX_PITCH_RAD, look_at_pitch
 FREE_SPACE_STEP_M = 0.2
 #: Height of a resting object's centre above its surface [m] (a cup's half height).
 RESTING_HEIGHT_M = 0.05
-#: Share of the uniform prior on furniture tops (the rest on the floor): the floor's area is
-#: ten times the tops' in a home, but small objects far more often stand on furniture.
+#: Default share of a uniform draw on furniture tops (the rest on the floor) for objects of any
+#: size: the floor's area is several times the tops' in a home. The search gives a small target
+#: its own, larger share (``AgentConfig.top_share``: small objects stand on furniture).
 TOP_SHARE = 0.5
 #: Household objects stand at most this high [m] (a cup on a shelf or a fridge top); the rooms
 #: enter the belief as prisms up to this height, not up to the ceiling, so that no belief mass
