@@ -15,7 +15,8 @@ threshold 0.2:
 
 It also prints the largest difference between the two schedules' marginals per entity set (a
 large value means loopy BP is multi-stable on that graph). The defaults in ``KnowledgeConfig``
-(beta 24, pi_0 0.3) are the only grid point that passes all 12 checks with both schedules (see
+(beta 24, pi_0 0.3) were the only grid point that passed all 12 checks with both schedules on the
+caption KB they were chosen with; on today's combined KB beta 8-24 pass 11 (see
 ``docs/knowledge_base.md``).
 
 Run: ``.venv/bin/python tools/calibrate_kb_relatedness.py [--beta 8 16 24] [--pi0 0.3 1]``.
