@@ -80,7 +80,9 @@ class ObservableResting:
         if n_top == 0 or n_floor == 0:  # one kind only: uniform over what there is
             self._uniform_prior = np.ones(on_top.size)
         else:  # (Q,) uniform over each kind, top_share of the total on the tops
-            self._uniform_prior = np.where(on_top, self.top_share / n_top, (1.0 - self.top_share) / n_floor)
+            self._uniform_prior = np.where(
+                on_top, self.top_share / n_top, (1.0 - self.top_share) / n_floor
+            )
         self._tree: Any = None
         self._cell_cache: dict[float, tuple[NDArray[np.float64], NDArray[np.intp]]] = {}
 
@@ -113,9 +115,10 @@ class ObservableResting:
         ``bandwidth_m`` of it (Gaussian kernel of that std, heights scaled by
         :data:`SPREAD_HEIGHT_SCALE`), in proportion to kernel x the evidence map there, so a
         particle keeps its mass (it already carries its own evidence) but moves it off the cells a
-        view has emptied; then ``uniform_share`` of the total is added like the prior (``top_share``
-        of it uniform over the observable tops, the rest over the floor) x evidence. A view scored on this cloud sees the area the particles stand for,
-        not how many of 100 samples happen to fall in its E.
+        view has emptied; then ``uniform_share`` of the total is added like the prior
+        (``top_share`` of it uniform over the observable tops, the rest over the floor) x
+        evidence. A view scored on this cloud sees the area the particles stand for, not how many
+        of 100 samples happen to fall in its E.
 
         Parameters
         ----------
