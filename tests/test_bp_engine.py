@@ -83,6 +83,24 @@ def test_bp_is_exact_on_trees(seed: int, config: BPConfig) -> None:
         assert res.converged
         for got, want in zip(res.marginals, exact):
             np.testing.assert_allclose(got, want, atol=1e-8)
+        assert res.log_z == pytest.approx(_brute_force_log_z(graph), abs=1e-7)  # Bethe is exact
+
+
+def _brute_force_log_z(graph: CompiledFactorGraph) -> float:
+    """log of the sum over all joint states of the product of the factor tables."""
+    cards = [int(c) for c in graph.cardinalities]
+    log_joint = np.zeros(cards)
+    for g in graph.groups:
+        for f in range(g.n_factors):
+            scope = [int(v) for v in g.scopes[f]]
+            table = np.asarray(g.table(f), dtype=np.float64)
+            order = np.argsort(scope)
+            table = np.transpose(table, order)
+            shape = [cards[v] if v in scope else 1 for v in range(len(cards))]
+            with np.errstate(divide="ignore"):
+                log_joint = log_joint + np.log(table).reshape(shape)
+    top = log_joint.max()
+    return float(np.log(np.exp(log_joint - top).sum()) + top)
 
 
 def test_tree_single_variable_and_unary_only() -> None:
@@ -100,6 +118,9 @@ def test_n5_bp_against_exact(reference: dict) -> None:
     exact = np.array(reference["5"]["JTREE"]["marginals"])
     gap = float(np.abs(res.stacked() - exact).max())
     assert 0.09 < gap < 0.1
+    # Bethe log Z -5.43 against the exact -5.12 (libDAI's JTREE), as the bench README says
+    assert res.log_z == pytest.approx(reference["5"]["BP_PARALL_damp0.5"]["logZ"], abs=1e-6)
+    assert res.log_z - reference["5"]["JTREE"]["logZ"] == pytest.approx(-0.315, abs=1e-3)
     # our exact reference agrees with libDAI's junction tree
     np.testing.assert_allclose(np.array(pgmpy_marginals(graph)), exact, atol=1e-10)
 
@@ -112,6 +133,7 @@ def test_parity_with_libdai_damped_parallel(reference: dict, n: int) -> None:
     assert res.converged and ref["converged"]
     assert res.iterations == ref["iterations"]  # same start, damping and stopping rule
     np.testing.assert_allclose(res.stacked(), np.array(ref["marginals"]), atol=1e-6, rtol=0)
+    assert res.log_z == pytest.approx(ref["logZ"], abs=1e-6)  # libDAI's Bethe logZ
     np.testing.assert_allclose(res.stacked().sum(1), 1.0, atol=1e-12)
 
 
@@ -208,9 +230,11 @@ def test_fast_path_equals_general_path(seed: int, log_domain: bool) -> None:
     cfg = BPConfig(schedule="parallel", damping=0.5, tol=1e-11, log_domain=log_domain)
     fast = run_loopy_bp(graph, cfg)
     eng = loopy_bp._Engine(graph, cfg)
-    beliefs, iters, _change, _hist = loopy_bp._run_generic(eng, cfg)
+    beliefs, iters, _change, _hist, msg = loopy_bp._run_generic(eng, cfg)
     assert fast.converged and fast.iterations == iters
     np.testing.assert_allclose(fast.stacked().reshape(-1), beliefs, atol=1e-10)
+    # the two message layouts give one Bethe log Z
+    assert fast.log_z == pytest.approx(loopy_bp._bethe_log_z(eng, msg), abs=1e-8)
     seq = run_loopy_bp(graph, BPConfig(schedule="sequential", damping=0.0, tol=1e-11))
     assert seq.converged and seq.n_colours > 2
 

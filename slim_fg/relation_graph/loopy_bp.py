@@ -146,6 +146,9 @@ class BPResult:
         beliefs had met ``tol``).
     variable_names : tuple of str
         Label of each variable, in the order of ``marginals``.
+    log_z : float
+        Bethe approximation of the log partition function at the final messages (libDAI's
+        ``logZ``; exact on trees). See :func:`bethe_log_z`.
     """
 
     marginals: tuple[NDArray[np.float64], ...]
@@ -156,6 +159,7 @@ class BPResult:
     n_colours: int = 1
     change_history: tuple[float, ...] = field(default=(), repr=False)
     variable_names: tuple[str, ...] = field(default=(), repr=False)
+    log_z: float = float("nan")
 
     def marginal(self, name: str) -> NDArray[np.float64]:
         """Marginal of the variable labelled ``name``.
@@ -490,9 +494,9 @@ def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
         config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
     )
     if fast:
-        beliefs, it, change, history = _run_parallel_uniform(eng, config)
+        beliefs, it, change, history, msg = _run_parallel_uniform(eng, config)
     else:
-        beliefs, it, change, history = _run_generic(eng, config)
+        beliefs, it, change, history, msg = _run_generic(eng, config)
     converged = change <= config.tol
     if not converged and config.warn:
         warnings.warn(
@@ -516,12 +520,12 @@ def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
             )
     _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
     return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
-                    tuple(history), graph.variable_names)
+                    tuple(history), graph.variable_names, _bethe_log_z(eng, msg))
 
 
 def _run_generic(
     eng: _Engine, config: BPConfig
-) -> tuple[NDArray[np.float64], int, float, list[float]]:
+) -> tuple[NDArray[np.float64], int, float, list[float], NDArray[np.float64]]:
     """Any cardinalities, both schedules, both domains (list-of-blocks implementation)."""
     d = float(config.damping)
     msg = np.zeros(eng.n_msg)  # uniform start (log 1)
@@ -563,12 +567,12 @@ def _run_generic(
         history.append(change)
         if change <= config.tol:
             break
-    return beliefs, it, change, history
+    return beliefs, it, change, history, msg
 
 
 def _run_parallel_uniform(
     eng: _Engine, config: BPConfig
-) -> tuple[NDArray[np.float64], int, float, list[float]]:
+) -> tuple[NDArray[np.float64], int, float, list[float], NDArray[np.float64]]:
     """Flooding schedule when every variable has the same cardinality ``c``.
 
     Same maths as :func:`_run_generic`, but on state-major ``(c, edges)`` arrays with
@@ -700,4 +704,52 @@ def _run_parallel_uniform(
         history.append(change)
         if change <= config.tol:
             break
-    return beliefs, it, change, history
+    return beliefs, it, change, history, msg.T.reshape(-1)  # edge-major = the generic layout
+
+
+def _logsumexp_rows(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """log(sum(exp(x), axis=1)) of an (n, s) array, stable."""
+    mx = x.max(1)
+    return np.log(np.exp(x - mx[:, None]).sum(1)) + mx
+
+
+def _bethe_log_z(eng: _Engine, msg: NDArray[np.float64]) -> float:
+    """Bethe log partition function from the flat log factor->variable messages ``msg``.
+
+    Message form of the Bethe free energy at a BP fixed point (Yedidia, Freeman, Weiss 2005):
+    ``log Z = sum_a log Z_a + sum_i log Z_i - sum_(a,i) log Z_ai`` with
+    ``Z_a = sum_x f_a(x) prod_i q_ia(x_i)``, ``Z_i = sum_x prod_a m_ai(x)`` and
+    ``Z_ai = sum_x m_ai(x) q_ia(x)`` (q: variable->factor, m: factor->variable messages). Every
+    term is invariant to the scale of each message, so unnormalised messages are fine; on a
+    tree it is the exact log Z. Uses the factor tables as given (not normalised).
+    """
+    svec = eng.var_sums(msg)
+    excl = svec[eng.edge_state] - msg  # log q, unnormalised
+    total = 0.0
+    for b in eng.full_blocks:
+        if b.n == 0:
+            continue
+        lq = eng.split(excl, b)
+        shift = sum(e.max(1) for e in lq)  # (n,)
+        q = [np.exp(e - e.max(1, keepdims=True)) for e in lq]
+        for a in range(0, b.n, _CHUNK):
+            z = slice(a, min(a + _CHUNK, b.n))
+            tab = b.table_flat if b.table_flat.shape[0] == 1 else b.table_flat[z]
+            za = (_outer([v[z] for v in q], log=False) * tab).sum(1)
+            with np.errstate(divide="ignore"):
+                total += float((np.log(za) + shift[z]).sum())
+    starts = eng.offsets[:-1]
+    cards = eng.graph.cardinalities
+    if eng.uniform_card:
+        c = eng.uniform_card
+        total += float(_logsumexp_rows(svec.reshape(-1, c)).sum())
+        total -= float(_logsumexp_rows((msg + excl).reshape(-1, c)).sum())
+    else:
+        for s0, k in zip(starts.tolist(), cards.tolist(), strict=True):
+            total += float(_logsumexp_rows(svec[None, s0:s0 + k])[0])
+        for b in eng.full_blocks:
+            for k in range(b.arity):
+                idx = b.msg_idx[k]
+                both = (msg[idx] + excl[idx]).reshape(b.n, b.shape[k])
+                total -= float(_logsumexp_rows(both).sum()) if b.n else 0.0
+    return total
