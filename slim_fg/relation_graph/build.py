@@ -211,6 +211,14 @@ class RelationGraph:
         names = self.names
         return {v: (names[int(i)], names[int(j)]) for v, (i, j) in zip(self.variable_names, self.pairs)}
 
+    def with_unary(self, unary: NDArray[np.float64]) -> RelationGraph:
+        """The same graph with other F_CS tables ``unary`` (P, 6) (e.g. evidence), recompiled."""
+        unary = np.asarray(unary, dtype=np.float64)
+        if unary.shape != self.unary.shape:
+            raise ValueError(f"unary must have shape {self.unary.shape}, got {unary.shape}")
+        compiled = _compile(self.variable_names, unary, self.triplets, self.consistency)
+        return replace(self, unary=unary, compiled=compiled)
+
     @cached_property
     def factor_graph(self) -> FactorGraph:
         """The pgmpy ``FactorGraph`` (one ``DiscreteFactor`` per F_CS and F_LC), built on first use.
@@ -334,6 +342,21 @@ def _unary_tables(
     return rows / total
 
 
+def _compile(
+    names: tuple[str, ...], unary: NDArray[np.float64], triplets: NDArray[np.int64],
+    table: NDArray[np.float64],
+) -> CompiledFactorGraph:
+    """One unary factor per variable and the shared F_LC table per triple, compiled."""
+    groups: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = [
+        (np.arange(unary.shape[0], dtype=np.int64)[:, None], unary)
+    ]
+    if triplets.shape[0]:
+        groups.append((triplets, table[None]))
+    return CompiledFactorGraph.from_groups(
+        names, np.full(len(names), N_RELATIONS, dtype=np.int64), groups, dedupe=False
+    )
+
+
 def build_relation_graph(
     entities: Sequence[Entity | str],
     kb: RelationPrior,
@@ -377,14 +400,7 @@ def build_relation_graph(
     unary = _unary_tables(ents, pairs, kb, float(config.unary_floor))
     table = consistency_table(config.consistency_eps)
     names = tuple(f"R_{i}_{j}" for i, j in pairs)
-    groups: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = [
-        (np.arange(pairs.shape[0], dtype=np.int64)[:, None], unary)
-    ]
-    if triplets.shape[0]:
-        groups.append((triplets, table[None]))
-    compiled = CompiledFactorGraph.from_groups(
-        names, np.full(len(names), N_RELATIONS, dtype=np.int64), groups, dedupe=False
-    )
+    compiled = _compile(names, unary, triplets, table)
     prior_name = str(getattr(kb, "name", None) or type(kb).__name__)
     index = {e.name: k for k, e in enumerate(ents)}
     return RelationGraph(ents, pairs, names, unary, triplets, table, compiled, prior_name, index)

@@ -25,6 +25,7 @@ from slim_fg.relation_graph.build import (
     RelationPrior,
     build_relation_graph,
 )
+from slim_fg.relation_graph.clamping import room_clamped_beliefs
 from slim_fg.relation_graph.loopy_bp import BPConfig, BPResult, run_loopy_bp
 from slim_fg.relation_graph.relations import N_RELATIONS, RELATIONS, Relation, invert_distribution
 
@@ -217,6 +218,7 @@ def infer_relation_marginals(
     bp_config: BPConfig | None = None,
     *,
     graph_config: RelationGraphConfig = DEFAULT_GRAPH_CONFIG,
+    clamp_room_of: str | None = None,
 ) -> RelationMarginals:
     """Build the relation graph for ``entities`` from ``kb`` and run loopy BP on it.
 
@@ -232,6 +234,10 @@ def infer_relation_marginals(
         converges in a few sweeps on SLiM graphs.
     graph_config : RelationGraphConfig
         Consistency eps and unary floor.
+    clamp_room_of : str, optional
+        An object entity whose room is clamped case by case and the BP runs mixed by their
+        Bethe partition functions (:mod:`slim_fg.relation_graph.clamping`; one BP run per room
+        plus one). The search clamps its target's room. None (default): one plain BP run.
 
     Returns
     -------
@@ -243,5 +249,11 @@ def infer_relation_marginals(
         If BP does not converge.
     """
     graph = build_relation_graph(entities, kb, graph_config)
-    result = run_loopy_bp(graph.compiled, bp_config if bp_config is not None else BPConfig())
-    return marginals_from_bp(graph, result)
+    config = bp_config if bp_config is not None else BPConfig()
+    if clamp_room_of is not None:
+        mixed = room_clamped_beliefs(graph, clamp_room_of, config)  # each run warns itself
+        return RelationMarginals(
+            graph.entities, graph.pairs, mixed.beliefs, mixed.iterations, mixed.converged,
+            graph.prior_name, config,
+        )
+    return marginals_from_bp(graph, run_loopy_bp(graph.compiled, config))
