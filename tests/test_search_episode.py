@@ -194,3 +194,20 @@ def test_small_targets_prior_lies_on_furniture_tops_in_top_share() -> None:
         agent = SearchAgent.create(world, "cup", method="uds", config=AgentConfig(top_share=share), seed=3)
         on_top = agent.target_belief.positions[:, 2] > floor_height + 0.2
         assert abs(on_top.mean() - share) < 4 * np.sqrt(share * (1 - share) / on_top.size) + 0.02
+
+
+def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
+    """The search's laptop is not settled in one room (plain BP: living room 1.00 on the apartment)."""
+    from slim_fg.paths import default_scene_path
+    from slim_fg.relation_graph.relations import Relation
+    from slim_fg.search.episode import instance_marginals, resolve_target
+
+    scene, _ = load_world(default_scene_path())
+    laptop = resolve_target(scene, "laptop")
+    plain = instance_marginals(scene, laptop, room_clamping=False).classes
+    clamped = instance_marginals(scene, laptop).classes
+    assert plain.belief("laptop", "living room")[Relation.IN] > 0.999
+    bedroom = clamped.belief("laptop", "bedroom")[Relation.IN]
+    assert 0.02 < bedroom < 0.3  # the living room's furniture still outweighs the bed and desk
+    rooms = ("bedroom", "living room", "kitchen", "bathroom")
+    assert sum(clamped.belief("laptop", r)[Relation.IN] for r in rooms) <= 1.0 + 1e-9

@@ -22,6 +22,7 @@ import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -124,49 +125,66 @@ def evaluated_objects(scene: Scene) -> list[SceneObject]:
     return [*scene.targets(), *small]
 
 
+def _object_rows(scene: Scene, obj: SceneObject, kb_path: str | Path | None) -> list[PlacementRow]:
+    """Rows of every placement of one evaluated object (one relation graph, room-clamped BP)."""
+    entities = episode_entities(scene, obj)
+    landmarks = [e.name for e in entities[1:] if e.category == "object"]
+    rooms = [e.name for e in entities if e.category == "room"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # non-convergence is the search's concern as well
+        marginals = instance_marginals(scene, obj, kb_path).classes
+    me = obj.class_name
+    support_scores = {
+        c: float(marginals.belief(me, c)[Relation.ON] + marginals.belief(me, c)[Relation.IN])
+        for c in landmarks
+    }
+    room_scores = {r: float(marginals.belief(me, r)[Relation.IN]) for r in rooms}
+    placements = obj.placements or ()
+    where = [(k, p.center, p.support) for k, p in enumerate(placements)] or [
+        (0, obj.box.center, obj.support)
+    ]
+    rows = []
+    for k, centre, support in where:
+        support_class = scene.object(support).class_name if support else None
+        if support_class not in support_scores:
+            support_class = None  # no support, or one of the object's own class
+        room_index = int(scene.room_at(np.asarray(centre)[None, :])[0])
+        room_class = scene.rooms[room_index].class_name if room_index >= 0 else None
+        rows.append(
+            PlacementRow(
+                scene=scene.name,
+                object=obj.id,
+                object_class=me,
+                placement=k,
+                support_class=support_class,
+                room_class=room_class,
+                support_p=support_scores[support_class] if support_class else None,
+                support_rank=_rank(support_scores, support_class) if support_class else None,
+                room_p=room_scores[room_class] if room_class else None,
+                room_rank=_rank(room_scores, room_class) if room_class else None,
+                n_landmark_classes=len(landmarks),
+                n_room_classes=len(rooms),
+            )
+        )
+    return rows
+
+
+@lru_cache(maxsize=8)
+def _scene_from_file(path: str) -> Scene:
+    from slim_fg.scene.scene_file import load_scene
+
+    return load_scene(path)
+
+
+def _object_rows_from_file(path: str, object_id: str, kb_path: str | Path | None) -> list[PlacementRow]:
+    """:func:`_object_rows` in a worker process: scenes travel as paths (they do not pickle)."""
+    scene = _scene_from_file(path)
+    return _object_rows(scene, scene.object(object_id), kb_path)
+
+
 def evaluate_scene(scene: Scene, kb_path: str | Path | None = None) -> list[PlacementRow]:
     """Rows of every placement of :func:`evaluated_objects` under ``kb_path`` (None: bundled KB)."""
-    rows = []
-    for obj in evaluated_objects(scene):
-        entities = episode_entities(scene, obj)
-        landmarks = [e.name for e in entities[1:] if e.category == "object"]
-        rooms = [e.name for e in entities if e.category == "room"]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # non-convergence is the search's concern as well
-            marginals = instance_marginals(scene, obj, kb_path).classes
-        me = obj.class_name
-        support_scores = {
-            c: float(marginals.belief(me, c)[Relation.ON] + marginals.belief(me, c)[Relation.IN])
-            for c in landmarks
-        }
-        room_scores = {r: float(marginals.belief(me, r)[Relation.IN]) for r in rooms}
-        placements = obj.placements or ()
-        where = [(k, p.center, p.support) for k, p in enumerate(placements)] or [
-            (0, obj.box.center, obj.support)
-        ]
-        for k, centre, support in where:
-            support_class = scene.object(support).class_name if support else None
-            if support_class not in support_scores:
-                support_class = None  # no support, or one of the object's own class
-            room_index = int(scene.room_at(np.asarray(centre)[None, :])[0])
-            room_class = scene.rooms[room_index].class_name if room_index >= 0 else None
-            rows.append(
-                PlacementRow(
-                    scene=scene.name,
-                    object=obj.id,
-                    object_class=me,
-                    placement=k,
-                    support_class=support_class,
-                    room_class=room_class,
-                    support_p=support_scores[support_class] if support_class else None,
-                    support_rank=_rank(support_scores, support_class) if support_class else None,
-                    room_p=room_scores[room_class] if room_class else None,
-                    room_rank=_rank(room_scores, room_class) if room_class else None,
-                    n_landmark_classes=len(landmarks),
-                    n_room_classes=len(rooms),
-                )
-            )
-    return rows
+    return [row for obj in evaluated_objects(scene) for row in _object_rows(scene, obj, kb_path)]
 
 
 def summarize_rows(rows: Sequence[PlacementRow]) -> KBEvalScores:
@@ -188,8 +206,13 @@ def summarize_rows(rows: Sequence[PlacementRow]) -> KBEvalScores:
     )
 
 
-def evaluate_kb(scenes: Sequence[Scene], kb_path: str | Path | None = None) -> KBEvalResult:
+def evaluate_kb(
+    scenes: Sequence[Scene], kb_path: str | Path | None = None, *, jobs: int = 1
+) -> KBEvalResult:
     """Evaluate one KB file on ``scenes``; scene names must be unique.
+
+    ``jobs`` > 1 evaluates the objects in that many worker processes when every scene was read
+    from a file (same rows, same order); otherwise in this process.
 
     Raises
     ------
@@ -200,7 +223,24 @@ def evaluate_kb(scenes: Sequence[Scene], kb_path: str | Path | None = None) -> K
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ValueError(f"scene names must be unique, got {', '.join(duplicates)} more than once")
-    per_scene = {s.name: evaluate_scene(s, kb_path) for s in scenes}
+    tasks = [(scene, obj) for scene in scenes for obj in evaluated_objects(scene)]
+    from_files = all(Path(scene.source).is_file() for scene in scenes)
+    if jobs > 1 and len(tasks) > 1 and from_files:
+        from slim_fg.workers import worker_pool
+
+        with worker_pool(min(jobs, len(tasks))) as pool:
+            # largest graphs first, so that no long task starts last
+            order = sorted(range(len(tasks)), key=lambda k: -len(episode_entities(*tasks[k])))
+            futures = {
+                k: pool.submit(_object_rows_from_file, tasks[k][0].source, tasks[k][1].id, kb_path)
+                for k in order
+            }
+            results = [futures[k].result() for k in range(len(tasks))]
+    else:
+        results = [_object_rows(scene, obj, kb_path) for scene, obj in tasks]
+    per_scene: dict[str, list[PlacementRow]] = {s.name: [] for s in scenes}
+    for (scene, _), object_rows in zip(tasks, results, strict=True):
+        per_scene[scene.name].extend(object_rows)
     rows = tuple(r for scene_rows in per_scene.values() for r in scene_rows)
     return KBEvalResult(
         overall=summarize_rows(rows),

@@ -112,6 +112,8 @@ def register(subparsers: Any) -> None:
     evaluate.add_argument("--scene", nargs="+", required=True, metavar="S", help="scene files")
     evaluate.add_argument("--kb", default=None, metavar="KB.json", help="KB file (default: bundled)")
     evaluate.add_argument("--json", default=None, metavar="OUT", help="also write the scores as JSON")
+    evaluate.add_argument("--jobs", type=bounded_int(1, 256), default=2, metavar="N",
+                          help="worker processes, 1..256 (default: 2)")
     evaluate.set_defaults(func=_eval)
 
     _m: Any
@@ -268,7 +270,7 @@ def _eval(args: argparse.Namespace) -> int:
     load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
     scenes = [load_scene(p) for p in args.scene]
     try:
-        result = evaluate_kb(scenes, kb_path)
+        result = evaluate_kb(scenes, kb_path, jobs=args.jobs)
     except ValueError as exc:
         raise SceneError(str(exc)) from exc
     header = ["scene", "n", "support top-1", "support top-3", "room top-1", "MRR", "mean log p"]

@@ -100,7 +100,10 @@ def _cmd_search(args: argparse.Namespace) -> int:
             f"--placement {args.placement}: {target.class_name!r} has {len(target.placements)} "
             f"placement(s) in {scene_path} (0..{len(target.placements) - 1})"
         )
-    marginals = instance_marginals(scene, target, args.kb) if method.use_context else None
+    marginals = (
+        instance_marginals(scene, target, args.kb, room_clamping=config.room_clamping)
+        if method.use_context else None
+    )
     log = run_search(
         scene,
         world,

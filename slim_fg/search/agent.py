@@ -200,7 +200,11 @@ class SearchAgent:
             class_of = {target_spec.name: target_spec.class_name}
             class_of.update({s.name: s.class_name for s in landmark_specs})
             class_of.update({r.name: r.class_name for r in world.rooms})
-            marginals = InstanceMarginals(infer_relation_marginals(entities, prior), class_of)
+            # The target's room is clamped case by case when the map has rooms (EpisodeConfig).
+            clamp = target_spec.class_name if room_classes else None
+            marginals = InstanceMarginals(
+                infer_relation_marginals(entities, prior, clamp_room_of=clamp), class_of
+            )
         if config is None:
             sensor = scene.sensor
             config = AgentConfig().with_detector(sensor.p_true_positive, sensor.p_false_positive)

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from slim_fg.errors import SceneError
 from slim_fg.location_belief import MeasurementConfig, ObjectSpec, RelationBeliefs
 from slim_fg.relation_graph.build import Entity
+from slim_fg.relation_graph.loopy_bp import BPConfig
 from slim_fg.relation_graph.marginals import (
     InstanceMarginals,
     RelationMarginals,
@@ -73,6 +74,9 @@ class EpisodeConfig:
     fixed_measurement : for ablations only: the belief's measurement model regardless of the
         sensor (None, the default: the profile's rates).
     record_beliefs : keep particle snapshots per step (for ``--gif``).
+    room_clamping : the relation marginals clamp the target's room case by case and mix the BP
+        runs by their Bethe partition functions (:mod:`slim_fg.relation_graph.clamping`); False:
+        one plain BP run (the paper), which settles the target in one room.
     world : map resolutions.
     agent : the agent's settings.
     """
@@ -83,6 +87,7 @@ class EpisodeConfig:
     sensor_profile: str | None = "paper"
     fixed_measurement: MeasurementConfig | None = None
     record_beliefs: bool = False
+    room_clamping: bool = True
     world: WorldConfig = field(default_factory=WorldConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
 
@@ -189,10 +194,14 @@ def instance_classes(scene: Scene, target: SceneObject) -> dict[str, str]:
 
 
 def instance_marginals(
-    scene: Scene, target: SceneObject, kb_path: str | Path | None = None
+    scene: Scene, target: SceneObject, kb_path: str | Path | None = None, *,
+    room_clamping: bool = True,
 ) -> InstanceMarginals:
-    """The search's relation marginals: class-level BP, answered per instance."""
-    classes = relation_marginals(episode_entities(scene, target), kb_path)
+    """The search's relation marginals: class-level BP, answered per instance.
+
+    ``room_clamping``: clamp the target's room case by case (see :class:`EpisodeConfig`).
+    """
+    classes = relation_marginals(episode_entities(scene, target), kb_path, room_clamping=room_clamping)
     return InstanceMarginals(classes, instance_classes(scene, target))
 
 
@@ -210,14 +219,20 @@ def _cached_world(scene_path: str, mtime: float, config: WorldConfig) -> tuple[S
     return scene, SearchWorld(scene, config)
 
 
+#: BP settings of the search's relation marginals: the default damped flooding schedule, stopped
+#: at a belief change of 1e-6 (the beliefs are then within ~3e-5 of the 1e-9 fixed point, far
+#: below what moves a particle filter, and the room-clamped runs take a third less time).
+SEARCH_BP_CONFIG = BPConfig(tol=1e-6)
+
+
 @lru_cache(maxsize=32)
 def _cached_marginals(
-    kb_path: str | None, kb_mtime: float, entities: tuple[Entity, ...]
+    kb_path: str | None, kb_mtime: float, entities: tuple[Entity, ...], clamp_room_of: str | None
 ) -> RelationMarginals:
     from slim_fg.knowledge_base import load_knowledge_base
 
     kb = load_knowledge_base(kb_path)
-    return infer_relation_marginals(list(entities), kb)
+    return infer_relation_marginals(list(entities), kb, SEARCH_BP_CONFIG, clamp_room_of=clamp_room_of)
 
 
 def load_world(
@@ -231,11 +246,20 @@ def load_world(
 
 
 def relation_marginals(
-    entities: list[Entity], kb_path: str | Path | None = None
+    entities: list[Entity], kb_path: str | Path | None = None, *, room_clamping: bool = False
 ) -> RelationMarginals:
-    """Marginals B(R_ij) for ``entities`` from a knowledge base, cached per process."""
+    """Marginals B(R_ij) for ``entities`` from a knowledge base, cached per process.
+
+    ``room_clamping``: clamp the room of ``entities[0]`` (an object; the search's target) case
+    by case, if the entities include rooms (:mod:`slim_fg.relation_graph.clamping`).
+    """
     mtime = Path(kb_path).stat().st_mtime if kb_path is not None and Path(kb_path).exists() else 0.0
-    return _cached_marginals(str(kb_path) if kb_path is not None else None, mtime, tuple(entities))
+    clamp = None
+    if room_clamping and entities and not entities[0].is_room and any(e.is_room for e in entities):
+        clamp = entities[0].name
+    return _cached_marginals(
+        str(kb_path) if kb_path is not None else None, mtime, tuple(entities), clamp
+    )
 
 
 def noisy_priors(
@@ -551,7 +575,10 @@ def run_episode(
     scene, world = load_world(scene_path, cfg.world)
     target_obj = resolve_target(scene, target)
     spec = get_method(method)
-    marginals = instance_marginals(scene, target_obj, kb_path) if spec.use_context else None
+    marginals = (
+        instance_marginals(scene, target_obj, kb_path, room_clamping=cfg.room_clamping)
+        if spec.use_context else None
+    )
     log = run_search(
         scene,
         world,

@@ -25,6 +25,8 @@ token                  what it switches (our default -> the paper / the old beha
 ``hybrid-localised``   U_HS also counts landmarks the belief has already localised
 ``hybrid-centre``      U_HS tests landmark centres in the landmark's own E (5 m for furniture)
                        instead of the target's place on them in the target's E
+``bp-plain``           one plain loopy BP run for the relation marginals (it settles the target
+                       in one room) instead of clamping the target's room case by case
 ``paper``              all of the above but ``noisy``: the paper's algorithm as printed, with the
                        paper's detector
 =====================  ========================================================================
@@ -82,6 +84,7 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
     "reinvigoration-paper": _filter_reinvigoration(resting_fraction=0.1, resting_uniform_share=0.2),
     "hybrid-localised": _agent(lambda a: replace(a, localised_std_m=0.0)),
     "hybrid-centre": _agent(lambda a: replace(a, hybrid_on_top=False)),
+    "bp-plain": lambda cfg: replace(cfg, room_clamping=False),
 }
 ABLATIONS["paper"] = lambda cfg: _apply(
     cfg,
@@ -98,6 +101,7 @@ ABLATIONS["paper"] = lambda cfg: _apply(
         "no-anchors",
         "hybrid-localised",
         "hybrid-centre",
+        "bp-plain",
     ),
 )
 

@@ -108,7 +108,10 @@ def _simulated_session(
     spec = get_method(method)
     episode = EpisodeConfig()
     try:
-        marginals = instance_marginals(scene, target, kb_path) if spec.use_context else None
+        marginals = (
+            instance_marginals(scene, target, kb_path, room_clamping=episode.room_clamping)
+            if spec.use_context else None
+        )
     except SlimError as exc:
         raise ServiceInputError("kb", str(exc)) from None
     trial = prepare_search(
