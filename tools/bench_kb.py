@@ -12,10 +12,10 @@ CPU-seconds (this process plus its worker processes) are printed too: on a busy 
 time measures the other load, the CPU time does not.
 
 Two more cases, against the 10 s aims of issue 11: ``kb build`` of all bundled sources (captions,
-ConceptNet, ProcTHOR; default weights) for each ``--jobs``, and ``kb eval`` of the default KB on
-five scenes (``maps/apartment.yaml`` and ``maps/virtualhome/TestScene{1,2,3,4}.yaml``: loading the
-scenes, one class-level BP per evaluated object, scoring; the marginal cache is cleared before
-each run). ``--skip-captions`` leaves out the 1 M-caption cases.
+ConceptNet, ProcTHOR; default weights) and ``kb eval`` of the default KB on five scenes
+(``maps/apartment.yaml`` and ``maps/virtualhome/TestScene{1,2,3,4}.yaml``: loading the scenes,
+the room-clamped class-level BP of each evaluated object, scoring; the marginal cache is cleared
+before each run), each for every ``--jobs``. ``--skip-captions`` leaves out the 1 M-caption cases.
 """
 
 from __future__ import annotations
@@ -70,15 +70,16 @@ def bench_sources_and_eval(jobs: list[int], repeats: int, out: TextIO) -> None:
         out.write(f"{'kb build all sources --jobs ' + str(n):<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
                   f"x{wall / AIM_BUILD_S:.2f} of the {AIM_BUILD_S:g} s aim\n")
 
-    def run_eval() -> None:
+    def run_eval(n: int) -> None:
         clear = getattr(getattr(episode, "_cached_marginals", None), "cache_clear", None)
         if clear is not None:
-            clear()  # time BP, not the per-process cache
-        evaluate_kb([load_scene(ROOT / "maps" / name) for name in EVAL_SCENES])
+            clear()  # time BP, not the per-process cache (workers start fresh)
+        evaluate_kb([load_scene(ROOT / "maps" / name) for name in EVAL_SCENES], jobs=n)
 
-    wall, cpu = _timed(run_eval, repeats)
-    out.write(f"{'kb eval, 5 scenes (default KB)':<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
-              f"x{wall / AIM_EVAL_S:.2f} of the {AIM_EVAL_S:g} s aim\n")
+    for n in jobs:
+        wall, cpu = _timed(partial(run_eval, n), repeats)
+        out.write(f"{'kb eval, 5 scenes, --jobs ' + str(n):<36} {wall:6.2f} s wall  {cpu:6.2f} CPU-s  "
+                  f"x{wall / AIM_EVAL_S:.2f} of the {AIM_EVAL_S:g} s aim\n")
 
 
 def main(argv: list[str] | None = None) -> int:
