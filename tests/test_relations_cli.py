@@ -73,3 +73,18 @@ def test_bad_kb_and_bad_target_exit_2(tmp_path: Path, capsys: pytest.CaptureFixt
     assert "bad.json" in capsys.readouterr().err
     assert main(["kb", "marginals", "--entities", "cup,sink", "--target", "bed"]) == 2
     assert "no entity named 'bed'" in capsys.readouterr().err
+
+
+def test_clamp_room_prints_the_searchs_marginals(capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["kb", "marginals", "--entities", "laptop,bed,sofa,bedroom,living_room", "--target", "laptop"]
+    assert main([*argv, "--clamp-room"]) == 0
+    out = capsys.readouterr().out
+    assert "room of 'laptop' clamped" in out
+    rows = {tuple(line.split()[:3]): line.split() for line in out.splitlines() if line.startswith("laptop")}
+    in_bedroom = float(next(v for k, v in rows.items() if "bedroom" in k)[2])
+    kb = load_knowledge_base(None)
+    want = infer_relation_marginals(["laptop", "bed", "sofa", "bedroom", "living room"], kb,
+                                    clamp_room_of="laptop").belief("laptop", "bedroom")[0]
+    assert in_bedroom == pytest.approx(want, abs=5e-4) and 0.4 < in_bedroom < 0.6
+    assert main(["kb", "marginals", "--clamp-room"]) == 2
+    assert "--clamp-room needs --target" in capsys.readouterr().err

@@ -48,6 +48,9 @@ def register(kb_subparsers: Any) -> None:
     p.add_argument("--json", dest="json_out", default=None, metavar="OUT",
                    help="write the marginals as JSON keyed by 'subject|object'")
     p.add_argument("--plot", default=None, metavar="OUT.png", help="write a heatmap PNG")
+    p.add_argument("--clamp-room", action="store_true",
+                   help="clamp the --target's room case by case and mix the BP runs by their "
+                        "Bethe partition functions (what the search uses; default: one BP run)")
     p.add_argument("--schedule", choices=("parallel", "sequential"), default=None,
                    help="BP schedule (default: the engine's default BPConfig, damped parallel)")
     p.add_argument("--damping", type=bounded_float(0.0, 1.0, high_open=True), default=None,
@@ -135,7 +138,10 @@ def run_marginals(args: argparse.Namespace) -> int:
                      "max_iter": args.max_iter}
         bp_config = BPConfig(**{k: v for k, v in overrides.items() if v is not None})
         target = kb.vocabulary.canonical(args.target.replace("_", " ")) if args.target else None
-        marginals = infer_relation_marginals(entities, kb, bp_config)
+        if args.clamp_room and target is None:
+            raise ValueError("--clamp-room needs --target (the object whose room is clamped)")
+        clamp = target if args.clamp_room else None
+        marginals = infer_relation_marginals(entities, kb, bp_config, clamp_room_of=clamp)
         if target is not None:
             marginals.belief(target, next(n for n in marginals.names if n != target))
     except SlimError:
@@ -145,7 +151,8 @@ def run_marginals(args: argparse.Namespace) -> int:
         return 2
     print(format_table(marginals, target))
     status = "converged" if marginals.converged else "NOT converged"
-    print(f"\nKB {marginals.prior_name!r}, {len(entities)} entities, loopy BP {bp_config.schedule}: "
+    how = f"room of {target!r} clamped, " if args.clamp_room else ""
+    print(f"\nKB {marginals.prior_name!r}, {len(entities)} entities, {how}loopy BP {bp_config.schedule}: "
           f"{status} after {marginals.iterations} iterations")
     if args.json_out:
         doc = marginals.to_json(target)
