@@ -60,7 +60,7 @@ class ClampedBeliefs:
     converged: bool
 
 
-def _in_state(graph: RelationGraph, subject: int, room: int) -> int:
+def _in_state(subject: int, room: int) -> int:
     """State of variable R_{min,max} that means "subject In room" (Contain when the room comes first)."""
     return int(Relation.IN) if subject < room else int(Relation.CONTAIN)
 
@@ -89,7 +89,7 @@ def room_clamped_beliefs(
     cases: list[str | None] = [graph.entities[r].name for r in rooms] + [None]
     states = []
     for c in range(len(rooms) + 1):
-        states.append([_in_state(graph, t, r) if k == c else disjoint for k, r in enumerate(rooms)])
+        states.append([_in_state(t, r) if k == c else disjoint for k, r in enumerate(rooms)])
     with np.errstate(divide="ignore"):
         log_prior = np.array([
             float(np.sum(np.log(graph.unary[variables, s]))) for s in states
