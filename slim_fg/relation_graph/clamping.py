@@ -36,7 +36,8 @@ from slim_fg.relation_graph.relations import N_RELATIONS, Relation
 
 __all__ = ["ClampedBeliefs", "room_clamped_beliefs"]
 
-#: Cases whose weight is below this are not run (their beliefs could not move the mixture).
+#: Cases whose weight is below this share of the total get weight 0 in the mixture (they are
+#: still run: their weight is only known from their own BP run).
 MIN_CASE_WEIGHT = 1e-6
 
 

@@ -744,9 +744,9 @@ def _bethe_log_z(eng: _Engine, msg: NDArray[np.float64]) -> float:
         c = eng.uniform_card
         total += float(_logsumexp_rows(svec.reshape(-1, c)).sum())
         total -= float(_logsumexp_rows((msg + excl).reshape(-1, c)).sum())
-    else:
-        for s0, k in zip(starts.tolist(), cards.tolist(), strict=True):
-            total += float(_logsumexp_rows(svec[None, s0:s0 + k])[0])
+    else:  # per-variable log-sum-exp over segments of the flat state vector
+        mx = np.maximum.reduceat(svec, starts)
+        total += float((np.log(np.add.reduceat(np.exp(svec - np.repeat(mx, cards)), starts)) + mx).sum())
         for b in eng.full_blocks:
             for k in range(b.arity):
                 idx = b.msg_idx[k]
