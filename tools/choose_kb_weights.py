@@ -1,26 +1,36 @@
-"""Choose the bundled KB's source weights on held-out ProcTHOR placements (never on a scene file).
+"""Choose the bundled KB's source weights on held-out corpus data (never on a scene file).
 
 Usage: ``python tools/choose_kb_weights.py [--jobs N]`` (about 30 s on 2 cores).
 
-``knowledge/corpus/procthor/receptacles.json`` is split into two halves per receptacle type
-(:func:`slim_fg.knowledge_base.heldout.split_receptacles`: placement instances dealt out
-alternately). For each setting of the grid (captions 1; ConceptNet 0, 0.5, 1; ProcTHOR 0.25,
-0.5, 1, 2, 4) and each direction (train on half A, score on half B, and the reverse), the KB is
-built from the bundled captions, ConceptNet, the training half and placement-annotations.json,
-and scored on the held-out half's placements (:func:`~slim_fg.knowledge_base.heldout.score_heldout`:
-the true receptacle class's probability among the mapping's receptacle classes, under the KB's
-pairwise B(On) + B(In)). The two directions are pooled (placement-weighted). Rows are sorted by
-held-out mean log p (the choice), then MRR; the first row is the bundled default
-(``slim_fg.knowledge_base.sources.DEFAULT_WEIGHTS``). Reference rows (ProcTHOR weight 0 and
-captions 0) are printed below the grid and are not candidates.
+Each of the two real sources is held out in halves and predicted by a KB built from its other
+half and everything else (:mod:`slim_fg.knowledge_base.heldout`):
+
+* **ProcTHOR placements**: ``knowledge/corpus/procthor/receptacles.json`` split per receptacle
+  type (placement instances dealt out alternately); the KB is built from all captions,
+  ConceptNet, the training half and placement-annotations.json and scored on the held-out
+  half's (object, receptacle) placements;
+* **caption relations**: the bundled caption corpora split in blocks of 500 lines, alternately;
+  the KB is built from the training half, ConceptNet and all of ProcTHOR and scored on the
+  held-out half's "o on / in receptacle" matches (supports) and "o in room" matches (rooms).
+
+Both directions of each split are pooled (placement-weighted). Score: the true class's
+probability among the candidates under the KB's pairwise B(On) + B(In) (no relation graph, no
+BP). The **criterion** is the mean of the three held-out mean log p (ProcTHOR supports, caption
+supports, caption rooms), so that neither source is judged only on itself. (The first version
+scored ProcTHOR placements alone, which rewards ProcTHOR's weight without bound: it chose 4, the
+grid's largest value.) Grid: captions 1; ConceptNet 0, 0.5, 1; ProcTHOR 0.25 ... 8. Rows are
+sorted by the criterion; the first row is the bundled default
+(``slim_fg.knowledge_base.sources.DEFAULT_WEIGHTS``).
 """
 
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,50 +39,87 @@ sys.path.insert(0, str(ROOT))
 from slim_fg.knowledge_base import build_knowledge_base, bundled_corpora  # noqa: E402
 from slim_fg.knowledge_base.heldout import (  # noqa: E402
     HeldoutScores,
+    caption_heldout_counts,
     heldout_counts,
     mean_scores,
     receptacle_candidates,
     score_heldout,
+    split_caption_lines,
     split_receptacles,
 )
 from slim_fg.knowledge_base.procthor import load_procthor_mapping  # noqa: E402
 from slim_fg.knowledge_base.sources import SourceWeights  # noqa: E402
+from slim_fg.vocabulary import load_vocabulary  # noqa: E402
 
-PROCTHOR = (0.25, 0.5, 1.0, 2.0, 4.0)
+PROCTHOR = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
 CONCEPTNET = (0.0, 0.5, 1.0)
-#: Not candidates: what the held-out score is without ProcTHOR's training half / without captions.
-REFERENCE = ((1.0, 0.5, 0.0), (0.0, 0.0, 1.0))
+Setting = tuple[float, float, float]
 
 
-def heldout_grid(settings: list[tuple[float, float, float]], jobs: int = 2) -> list[tuple[tuple[float, float, float], HeldoutScores]]:
-    """``[((captions, conceptnet, procthor), pooled held-out scores)]`` for each setting."""
+@dataclass(frozen=True)
+class GridRow:
+    """One setting's pooled held-out scores."""
+
+    setting: Setting
+    procthor: HeldoutScores
+    caption_supports: HeldoutScores
+    caption_rooms: HeldoutScores
+
+    @property
+    def criterion(self) -> float:
+        """Mean of the three held-out mean log p (higher is better)."""
+        parts = (self.procthor, self.caption_supports, self.caption_rooms)
+        return sum(s.mean_log_p for s in parts) / len(parts)
+
+
+def heldout_grid(settings: list[Setting], jobs: int = 2) -> list[GridRow]:
+    """The pooled held-out scores of each ``(captions, conceptnet, procthor)`` setting."""
     files = bundled_corpora()
     receptacles = next(p for p in files if p.name == "receptacles.json")
-    others = [p for p in files if p != receptacles]
+    captions = [p for p in files if p.name.endswith("captions.txt.gz")]
+    others = [p for p in files if p != receptacles and p not in captions]
+    vocab = load_vocabulary()
     mapping = load_procthor_mapping()
     candidates = receptacle_candidates(mapping)
+    rooms = tuple(c.name for c in vocab.classes if c.category == "room")
     halves = split_receptacles(json.loads(receptacles.read_text(encoding="utf-8")))
-    results = []
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        paths = []
+        procthor_halves = []
         for k, half in enumerate(halves):
             path = Path(tmp) / f"receptacles_half{k}.json"
             path.write_text(json.dumps(half, allow_nan=False), encoding="utf-8")
-            paths.append(path)
-        tests = [heldout_counts(half, mapping) for half in halves]
+            procthor_halves.append(path)
+        procthor_tests = [heldout_counts(half, mapping) for half in halves]
+        caption_halves: tuple[list[Path], list[Path]] = ([], [])
+        caption_lines: tuple[list[str], list[str]] = ([], [])
+        for corpus in captions:
+            with gzip.open(corpus, "rt", encoding="utf-8") as handle:
+                parts = split_caption_lines(handle.read().splitlines())
+            for k, lines in enumerate(parts):
+                path = Path(tmp) / f"{corpus.name.removesuffix('.txt.gz')}_half{k}.txt.gz"
+                with gzip.open(path, "wt", encoding="utf-8") as handle:
+                    handle.write("\n".join(lines) + "\n")
+                caption_halves[k].append(path)
+                caption_lines[k].extend(lines)
+        caption_tests = [caption_heldout_counts(lines, vocab, candidates) for lines in caption_lines]
         for wcap, wcn, wpt in settings:
             weights = SourceWeights({"captions": wcap, "conceptnet": wcn, "procthor": wpt})
-            parts = []
+            p_parts, s_parts, r_parts = [], [], []
             for train, test in ((0, 1), (1, 0)):
-                kb = build_knowledge_base([*others, paths[train]], jobs=jobs, weights=weights)
-                parts.append(score_heldout(kb, tests[test], candidates))
-            results.append(((wcap, wcn, wpt), mean_scores(parts)))
-    return results
+                kb = build_knowledge_base([*others, *captions, procthor_halves[train]], jobs=jobs, weights=weights)
+                p_parts.append(score_heldout(kb, procthor_tests[test], candidates))
+                kb = build_knowledge_base([*others, receptacles, *caption_halves[train]], jobs=jobs, weights=weights)
+                s_parts.append(score_heldout(kb, caption_tests[test][0], candidates))
+                r_parts.append(score_heldout(kb, caption_tests[test][1], rooms))
+            rows.append(GridRow((wcap, wcn, wpt), mean_scores(p_parts), mean_scores(s_parts), mean_scores(r_parts)))
+    return rows
 
 
-def _row(setting: tuple[float, float, float], s: HeldoutScores) -> str:
-    wcap, wcn, wpt = setting
-    return (f"{wcap:8g} {wcn:10g} {wpt:8g}  {s.mean_log_p:10.3f} {s.mrr:6.3f} {s.top1:6.3f} {s.top3:6.3f}")
+def _row(row: GridRow) -> str:
+    wcap, wcn, wpt = row.setting
+    cells = "  ".join(f"{s.mean_log_p:7.3f} {s.top3:5.2f}" for s in (row.procthor, row.caption_supports, row.caption_rooms))
+    return f"{wcap:8g} {wcn:10g} {wpt:8g}  {row.criterion:9.3f}  {cells}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -81,18 +128,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     grid = [(1.0, wc, wp) for wc in CONCEPTNET for wp in PROCTHOR]
     rows = heldout_grid(grid, jobs=args.jobs)
-    rows.sort(key=lambda r: (-r[1].mean_log_p, -r[1].mrr))
-    n = rows[0][1]
-    print(f"held-out ProcTHOR placements: {n.placements:g} ({n.pairs} object/receptacle pairs, both halves)")
-    header = "captions conceptnet procthor  mean_log_p    mrr   top1   top3"
-    print(header)
-    for setting, s in rows:
-        print(_row(setting, s))
-    print("reference (not candidates):")
-    for setting, s in heldout_grid(list(REFERENCE), jobs=args.jobs):
-        print(_row(setting, s))
-    best = rows[0][0]
-    print(f"chosen (best held-out mean log p): captions={best[0]:g},conceptnet={best[1]:g},procthor={best[2]:g}")
+    rows.sort(key=lambda r: -r.criterion)
+    first = rows[0]
+    print(f"held-out placements (both halves): ProcTHOR {first.procthor.placements:g}, caption supports "
+          f"{first.caption_supports.placements:g}, caption rooms {first.caption_rooms.placements:g}")
+    print("captions conceptnet procthor  criterion  ProcTHOR (log p, top3)  caption supports  caption rooms")
+    for row in rows:
+        print(_row(row))
+    best = first.setting
+    print(f"chosen (best criterion): captions={best[0]:g},conceptnet={best[1]:g},procthor={best[2]:g}")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""Held-out ProcTHOR placements: split receptacles.json in halves and score a KB on the other half.
+"""Held-out data for choosing the KB's constants: ProcTHOR placements and caption relations.
 
 Input: a parsed ProcTHOR ``receptacles.json`` (``{receptacle type: {object type: {"count": n}}}``),
 the class mapping (:mod:`slim_fg.knowledge_base.procthor`) and a :class:`KnowledgeBase`. Output:
@@ -22,25 +22,44 @@ the mapping maps to, except o itself. Then ``p = s(c) / sum_c' s(c')`` (the KB's
 that o stands on / in c, given that it stands on / in one of them) and ``rank = 1 +`` the number
 of other candidates with ``s >= s(c)``. Every placement counts once (weights ``n``): mean
 ``ln p`` (floored at :data:`MIN_PROBABILITY`), top-1, top-3, mean reciprocal rank.
+
+**Captions held out** (:func:`split_caption_lines`, :func:`caption_heldout_counts`): the same
+test on the other real source. The caption lines are dealt out in blocks of
+:data:`CAPTION_BLOCK` lines, alternately (COCO lists the five captions of one image within a few
+lines of each other, so blocks keep an image in one half except at a block's edge). A held-out
+half is mined with the KB's own phrase matcher: its "o on / in c" matches (both directions, as
+the KB counts them) are held-out placements of o on the receptacle classes above, and its "o in
+r" matches with a room class r are held-out room placements, scored by the same
+:func:`score_heldout` with the room classes as candidates (a room's valid relation is In only,
+so ``s(r) = B(o, r)[In]``).
 """
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from slim_fg.knowledge_base.procthor import ProcthorMapping
+from slim_fg.knowledge_base.relation_counts import (
+    KnowledgeConfig,
+    PhraseMatcher,
+    mine_captions,
+    pair_relation_counts,
+)
 from slim_fg.knowledge_base.store import KnowledgeBase
+from slim_fg.vocabulary import Vocabulary
 
 #: Floor of a probability before its logarithm.
 MIN_PROBABILITY = 1e-6
 #: "top-3" of the held-out accuracy.
 TOP_K = 3
+#: Caption lines per block of the caption split.
+CAPTION_BLOCK = 500
 
 _IN, _ON = 0, 1  # RELATIONS order: In, On, Contain, Support, Proximity, Disjoint
 
@@ -77,6 +96,49 @@ def split_receptacles(data: Mapping[str, Mapping[str, Any]]) -> tuple[dict[str, 
             if part:
                 half[receptacle] = part
     return halves
+
+
+def split_caption_lines(lines: Sequence[str], block: int = CAPTION_BLOCK) -> tuple[list[str], list[str]]:
+    """The two halves of a caption corpus: blocks of ``block`` lines dealt out alternately."""
+    if block < 1:
+        raise ValueError(f"block must be >= 1, got {block}")
+    halves: tuple[list[str], list[str]] = ([], [])
+    for i, line in enumerate(lines):
+        halves[(i // block) % 2].append(line)
+    return halves
+
+
+def caption_heldout_counts(
+    captions: Iterable[str],
+    vocabulary: Vocabulary,
+    candidates: Sequence[str],
+    config: KnowledgeConfig | None = None,
+) -> tuple[dict[tuple[str, str], float], dict[tuple[str, str], float]]:
+    """Held-out placements in captions: ``(supports, rooms)``, each ``(object, class) -> matches``.
+
+    ``supports``: for every object class o and candidate receptacle class c (c != o), the "o in
+    c" + "o on c" matches (with "c containing / topped with o"); ``rooms``: for every object class
+    o and room class r, the "o in r" matches. Pairs with no match are left out.
+    """
+    cfg = config if config is not None else KnowledgeConfig()
+    matcher = PhraseMatcher.build(vocabulary.classes, max_gap=cfg.max_gap_words)
+    names = [c.name for c in vocabulary.classes]
+    counts = pair_relation_counts(mine_captions(matcher, captions), len(names))
+    wanted = set(candidates)
+    supports: dict[tuple[str, str], float] = {}
+    rooms: dict[tuple[str, str], float] = {}
+    for i, info in enumerate(vocabulary.classes):
+        if info.category != "object":
+            continue
+        for j, other in enumerate(vocabulary.classes):
+            if i == j:
+                continue
+            n_in, n_on = float(counts[i, j, _IN]), float(counts[i, j, _ON])
+            if other.category == "room" and n_in > 0:
+                rooms[(info.name, other.name)] = n_in
+            elif other.name in wanted and n_in + n_on > 0:
+                supports[(info.name, other.name)] = n_in + n_on
+    return dict(sorted(supports.items())), dict(sorted(rooms.items()))
 
 
 def receptacle_candidates(mapping: ProcthorMapping) -> tuple[str, ...]:
@@ -164,10 +226,13 @@ def mean_scores(parts: list[HeldoutScores]) -> HeldoutScores:
 
 
 __all__ = [
+    "CAPTION_BLOCK",
     "HeldoutScores",
+    "caption_heldout_counts",
     "heldout_counts",
     "mean_scores",
     "receptacle_candidates",
     "score_heldout",
+    "split_caption_lines",
     "split_receptacles",
 ]

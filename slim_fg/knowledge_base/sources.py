@@ -99,9 +99,10 @@ def parse_sources(text: str) -> tuple[str, ...]:
     return names
 
 
-#: The weights of the bundled default KB, chosen on held-out ProcTHOR placements (the best mean
-#: log p of tools/choose_kb_weights.py; docs/knowledge_base.md), never on a scene file.
-DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.0, "procthor": 4.0})
+#: The weights of the bundled default KB, chosen on held-out corpus data (ProcTHOR placements,
+#: caption supports and caption rooms, each predicted from the other half; the best criterion of
+#: tools/choose_kb_weights.py; docs/knowledge_base.md), never on a scene file.
+DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.0, "procthor": 0.5})
 #: The weights of the first combined default KB (chosen on the apartment only), for comparisons.
 APARTMENT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.5, "procthor": 0.25})
 
