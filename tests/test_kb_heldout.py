@@ -1,4 +1,4 @@
-"""Held-out ProcTHOR placements: the deterministic split and the score (tools/choose_kb_weights.py)."""
+"""Held-out ProcTHOR placements and caption relations: the deterministic splits and the score."""
 
 from __future__ import annotations
 
@@ -10,14 +10,17 @@ import pytest
 
 from slim_fg.knowledge_base import build_knowledge_base
 from slim_fg.knowledge_base.heldout import (
+    caption_heldout_counts,
     heldout_counts,
     mean_scores,
     receptacle_candidates,
     score_heldout,
+    split_caption_lines,
     split_receptacles,
 )
 from slim_fg.knowledge_base.procthor import load_procthor_mapping
 from slim_fg.knowledge_base.sources import SourceWeights
+from slim_fg.vocabulary import load_vocabulary
 
 DATA = Path(__file__).parent / "data" / "kb"
 REC = DATA / "procthor_receptacles_tiny.json"
@@ -71,3 +74,41 @@ def test_training_on_the_heldout_half_scores_better() -> None:
     with_counts = build_knowledge_base([REC, ANN, DATA / "sentences.txt"])
     without = build_knowledge_base([ANN, DATA / "sentences.txt"])
     assert score_heldout(with_counts, test, candidates).mean_log_p > score_heldout(without, test, candidates).mean_log_p
+
+
+def test_caption_split_keeps_blocks_whole_and_every_line_once() -> None:
+    lines = [f"caption {i}" for i in range(12)]
+    a, b = split_caption_lines(lines, block=5)
+    assert a == lines[0:5] + lines[10:12] and b == lines[5:10]
+    assert sorted(a + b, key=lines.index) == lines
+    assert split_caption_lines(lines) == (lines, [])  # default block: 500 lines
+    with pytest.raises(ValueError, match="block"):
+        split_caption_lines(lines, block=0)
+
+
+def test_caption_heldout_counts_supports_and_rooms() -> None:
+    """Matches as the KB counts them: "on" / "in" a receptacle are supports, "in" a room a room."""
+    vocab = load_vocabulary()
+    candidates = receptacle_candidates(load_procthor_mapping())
+    captions = [
+        "a cup on the dining table next to a laptop",
+        "a cup sitting on a kitchen counter",
+        "a laptop on a desk in the bedroom",
+        "a cup in the kitchen",
+        "a kitchen counter with a cup on it",
+    ]
+    supports, rooms = caption_heldout_counts(captions, vocab, candidates)
+    assert supports[("cup", "counter")] == 2  # "cup ... on a counter" and "counter with a cup on it"
+    assert supports[("laptop", "desk")] == 1 and supports[("cup", "dining table")] == 1
+    assert rooms[("cup", "kitchen")] == 1
+    assert all(c in candidates for _, c in supports)
+    assert all(vocab.get(r).category == "room" for _, r in rooms)
+    # scored like the ProcTHOR placements, with the room classes as the candidates
+    kb = build_knowledge_base([DATA / "sentences.txt"])
+    room_classes = tuple(c.name for c in vocab.classes if c.category == "room")
+    s = score_heldout(kb, rooms, room_classes)
+    want = 0.0
+    for (obj, room), n in rooms.items():
+        p_in = {r: kb.distribution(obj, r)[0] for r in room_classes}
+        want += n * math.log(max(p_in[room] / sum(p_in.values()), 1e-6))
+    assert s.mean_log_p == pytest.approx(want / sum(rooms.values()))

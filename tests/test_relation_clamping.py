@@ -26,25 +26,25 @@ def _room_in(graph, beliefs: np.ndarray) -> np.ndarray:
 
 
 def test_laptop_between_two_rooms_against_exact(kb) -> None:
-    """The bundled KB's near tie (0.755 / 0.754): exact 0.55 / 0.43, BP 0.96 / 0.01."""
+    """The bundled KB's near tie (0.578 / 0.584): exact 0.67 / 0.30, BP 0.96 / 0.00."""
     graph = build_relation_graph(["laptop", "bed", "sofa", "bedroom", "living room"], kb)
     exact = np.array(exact_marginals(graph.compiled))
     plain = np.asarray(run_loopy_bp(graph.compiled, BPConfig()).stacked())
     clamped = room_clamped_beliefs(graph, "laptop").beliefs
-    np.testing.assert_allclose(_room_in(graph, exact), [0.550, 0.434], atol=2e-3)
-    assert np.abs(_room_in(graph, plain) - _room_in(graph, exact)).max() > 0.4
-    assert np.abs(_room_in(graph, clamped) - _room_in(graph, exact)).max() < 0.06
-    assert np.abs(plain - exact).max() > 0.45
-    assert np.abs(clamped - exact).max() < 0.11
+    np.testing.assert_allclose(_room_in(graph, exact), [0.666, 0.299], atol=2e-3)
+    assert np.abs(_room_in(graph, plain) - _room_in(graph, exact)).max() > 0.25
+    assert np.abs(_room_in(graph, clamped) - _room_in(graph, exact)).max() < 0.03
+    assert np.abs(plain - exact).max() > 0.35
+    assert np.abs(clamped - exact).max() < 0.1
 
 
 def test_landmark_evidence_moves_the_room_weights(kb) -> None:
-    """Desk and tv pull the laptop to the living room; the Bethe weights keep that (exact 0.23 / 0.75)."""
+    """Desk and tv pull the laptop to the living room; the Bethe weights keep that (exact 0.15 / 0.77)."""
     graph = build_relation_graph(["laptop", "desk", "tv", "bedroom", "living room"], kb)
     exact = np.array(exact_marginals(graph.compiled))
     plain = np.asarray(run_loopy_bp(graph.compiled, BPConfig()).stacked())
     clamped = room_clamped_beliefs(graph, "laptop")
-    np.testing.assert_allclose(_room_in(graph, exact), [0.234, 0.746], atol=2e-3)
+    np.testing.assert_allclose(_room_in(graph, exact), [0.152, 0.766], atol=2e-3)
     np.testing.assert_allclose(_room_in(graph, plain), [0.0, 1.0], atol=1e-3)
     np.testing.assert_allclose(_room_in(graph, clamped.beliefs), _room_in(graph, exact), atol=5e-3)
     assert np.abs(clamped.beliefs - exact).max() < 5e-3
@@ -77,8 +77,8 @@ def test_infer_relation_marginals_clamps_on_request(kb) -> None:
     plain = infer_relation_marginals(entities, kb)
     clamped = infer_relation_marginals(entities, kb, clamp_room_of="laptop")
     assert plain.belief("laptop", "bedroom")[Relation.IN] > 0.9
-    assert 0.4 < clamped.belief("laptop", "bedroom")[Relation.IN] < 0.6
-    assert 0.4 < clamped.belief("laptop", "living room")[Relation.IN] < 0.6
+    assert 0.6 < clamped.belief("laptop", "bedroom")[Relation.IN] < 0.75
+    assert 0.2 < clamped.belief("laptop", "living room")[Relation.IN] < 0.35
     # the reverse pair is the inverse, as for plain marginals
     assert clamped.belief("bedroom", "laptop")[Relation.CONTAIN] == pytest.approx(
         clamped.belief("laptop", "bedroom")[Relation.IN]

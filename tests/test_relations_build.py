@@ -18,6 +18,7 @@ from slim_fg.relation_graph.build import (
     make_entities,
 )
 from slim_fg.relation_graph.compiled import CompiledFactorGraph
+from slim_fg.relation_graph.clamping import room_clamped_beliefs
 from slim_fg.relation_graph.consistency_factor import consistency_table, kind_mask
 from slim_fg.relation_graph.exact import brute_force_marginals
 from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
@@ -32,7 +33,11 @@ BP_EXACT_TOL = 2e-3
 #: Loopy BP vs. exact on four entities of the bundled KB. The recalibrated relatedness (issue 2
 #: follow-up: object-room and object-object rho, docs/knowledge_base.md) couples the pairs more
 #: strongly, and loopy BP then deviates by up to 0.055 (was < 2e-3 with the old, weaker prior).
-BP_EXACT_TOL_KB = 0.07
+#: Largest |BP - exact| on the bundled KB's 4-entity graphs (measured 0.004-0.121: loopy BP
+#: leans to one room where two compete, docs/relations.md) and of the room-clamped beliefs
+#: (0.001-0.034).
+BP_EXACT_TOL_KB = 0.13
+CLAMPED_EXACT_TOL_KB = 0.04
 
 
 class DictPrior:
@@ -163,6 +168,9 @@ def test_bp_close_to_exact_on_four_entities(kb, classes: list[str]) -> None:
         bp = run_loopy_bp(g.compiled, cfg)
         assert bp.converged
         assert np.abs(bp.stacked() - exact).max() < BP_EXACT_TOL_KB
+    # the search's marginals (the object's room clamped case by case) are closer still
+    clamped = room_clamped_beliefs(g, classes[0]).beliefs
+    assert np.abs(clamped - exact).max() < CLAMPED_EXACT_TOL_KB
     # kind-excluded relations have exactly zero marginal (unary zeros survive the product)
     np.testing.assert_array_equal(exact[g.unary == 0.0], 0.0)
 

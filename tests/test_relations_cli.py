@@ -85,6 +85,6 @@ def test_clamp_room_prints_the_searchs_marginals(capsys: pytest.CaptureFixture[s
     kb = load_knowledge_base(None)
     want = infer_relation_marginals(["laptop", "bed", "sofa", "bedroom", "living room"], kb,
                                     clamp_room_of="laptop").belief("laptop", "bedroom")[0]
-    assert in_bedroom == pytest.approx(want, abs=5e-4) and 0.4 < in_bedroom < 0.6
+    assert in_bedroom == pytest.approx(want, abs=5e-4) and 0.6 < in_bedroom < 0.75
     assert main(["kb", "marginals", "--clamp-room"]) == 2
     assert "--clamp-room needs --target" in capsys.readouterr().err

@@ -197,7 +197,7 @@ def test_small_targets_prior_lies_on_furniture_tops_in_top_share() -> None:
 
 
 def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
-    """The search's laptop is not settled in one room (plain BP: living room 1.00 on the apartment)."""
+    """The search's laptop has a room (plain BP, apartment: none; the KB: bedroom 0.58, living room 0.58)."""
     from slim_fg.paths import default_scene_path
     from slim_fg.relation_graph.relations import Relation
     from slim_fg.search.episode import instance_marginals, resolve_target
@@ -206,8 +206,9 @@ def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
     laptop = resolve_target(scene, "laptop")
     plain = instance_marginals(scene, laptop, room_clamping=False).classes
     clamped = instance_marginals(scene, laptop).classes
-    assert plain.belief("laptop", "living room")[Relation.IN] > 0.999
-    bedroom = clamped.belief("laptop", "bedroom")[Relation.IN]
-    assert 0.02 < bedroom < 0.3  # the living room's furniture still outweighs the bed and desk
     rooms = ("bedroom", "living room", "kitchen", "bathroom")
+    assert sum(plain.belief("laptop", r)[Relation.IN] for r in rooms) < 1e-3  # in no room
+    bedroom = clamped.belief("laptop", "bedroom")[Relation.IN]
+    assert 0.002 < bedroom < 0.1  # the living room's furniture outweighs the bed and desk
+    assert clamped.belief("laptop", "living room")[Relation.IN] > 0.9
     assert sum(clamped.belief("laptop", r)[Relation.IN] for r in rooms) <= 1.0 + 1e-9

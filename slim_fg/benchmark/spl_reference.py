@@ -1,0 +1,104 @@
+"""The SPL a searcher could reach if it were told where the target may stand (a reference).
+
+SPL (Anderson et al. 2018) divides the oracle path, the shortest path to a pose that detects the
+target *at its actual placement*, by the path driven. A searcher that does not know which of a
+target's placements holds the object cannot reach SPL 1 on average: it has to visit the
+placements in some order, and the later ones are paid for with the path to the earlier ones.
+
+This tool computes, per target of a scene, the expected SPL of a *placement-set oracle*: a
+searcher that knows the set of placements (every one equally likely, as the benchmark draws them:
+placement = trial mod n) and never looks anywhere else. It drives, placement by placement in the
+best of all orders, along the shortest navigation path to the nearest pose that detects the next
+placement not yet seen, and every stop counts as seeing every placement detectable from that
+position in any heading (360 deg vision, optimistic). Its expected SPL is an upper reference for
+any searcher that does not know the placement (the paths of later stops are nearest-first, not a
+set-TSP optimum, so read it as a reference, not a proof). No search runs; the detector and the
+oracle are the benchmark's own (:mod:`slim_fg.sim.sanity`).
+
+Print it with ``python tools/spl_reference.py [--scene S] [--targets T ...]``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from slim_fg.scene.model import Scene
+from slim_fg.search.episode import resolve_target
+from slim_fg.search.world import SearchWorld
+from slim_fg.sim.detector import Detector
+from slim_fg.sim.sanity import detects_from
+
+
+@dataclass(frozen=True)
+class PlacementReference:
+    """One target: per placement the oracle path [m], and the best visiting order's SPL."""
+
+    target: str
+    oracle_m: tuple[float, ...]
+    order: tuple[int, ...]
+    path_m: tuple[float, ...]
+    spl: tuple[float, ...]
+
+    @property
+    def mean_spl(self) -> float:
+        return float(np.mean(self.spl))
+
+
+def detecting_cells(scene: Scene, world: SearchWorld, target_id: str, placement: int) -> NDArray[np.bool_]:
+    """(n_free,) True for the free navigation cells from which the target at ``placement`` is detected."""
+    trial = scene.with_placements({target_id: placement})
+    detector = Detector(trial, world.geometry)
+    index = detector.object_ids.index(target_id)
+    grid = world.navigation
+    xy = grid.cell_center(np.argwhere(grid.free))
+    centre = detector.centers[index]
+    near = np.flatnonzero(np.linalg.norm(xy - centre[:2], axis=1) <= float(detector.max_range_m[index]))
+    result = np.zeros(xy.shape[0], dtype=bool)
+    if near.size:
+        result[near] = detects_from(detector, index, xy[near], float(scene.sensor.camera_height_m))
+    return result
+
+
+def placement_reference(scene: Scene, world: SearchWorld, target: str) -> PlacementReference:
+    """The placement-set oracle's expected SPL for one target (see the module docstring)."""
+    obj = resolve_target(scene, target)
+    grid = world.navigation
+    free_xy = grid.cell_center(np.argwhere(grid.free))
+    start = np.asarray(scene.start_pose[:2], dtype=np.float64)
+    from_start = grid.distances_from(start).at(free_xy)
+    cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
+    oracle = [float(np.min(from_start[c])) if c.any() else float("inf") for c in cells]
+    start_cell = int(np.argmin(np.linalg.norm(free_xy - start, axis=1)))
+    best: tuple[float, tuple[int, ...], list[float], list[float]] | None = None
+    for order in itertools.permutations(range(len(cells))):
+        seen_at = [float("nan")] * len(cells)
+        here, driven = start_cell, 0.0
+        for k in range(len(cells)):
+            if cells[k][here]:
+                seen_at[k] = 0.0
+        for k in order:
+            if not np.isnan(seen_at[k]):
+                continue
+            dist = grid.distances_from(free_xy[here]).at(free_xy)
+            options = np.flatnonzero(cells[k] & np.isfinite(dist))
+            if options.size == 0:
+                seen_at[k] = float("inf")
+                continue
+            here = int(options[np.argmin(dist[options])])
+            driven += float(dist[here])
+            for j in range(len(cells)):
+                if np.isnan(seen_at[j]) and cells[j][here]:
+                    seen_at[j] = driven
+        spl = [o / max(o, p) if np.isfinite(p) and p > 0 else (1.0 if p == 0 else 0.0)
+               for o, p in zip(oracle, seen_at)]
+        if best is None or float(np.mean(spl)) > float(np.mean(best[3])):
+            best = (float(np.mean(spl)), order, seen_at, spl)
+    assert best is not None
+    return PlacementReference(obj.class_name, tuple(oracle), best[1], tuple(best[2]), tuple(best[3]))
+
+
+__all__ = ["PlacementReference", "detecting_cells", "placement_reference"]

@@ -1,0 +1,33 @@
+"""The placement-set oracle's SPL (slim_fg.benchmark.spl_reference) against the benchmark's oracle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from slim_fg.benchmark.spl_reference import placement_reference
+from slim_fg.paths import default_scene_path
+from slim_fg.search.episode import load_world, oracle_path_length, resolve_target
+from slim_fg.sim.detector import Detector
+
+
+@pytest.fixture(scope="module")
+def apartment():
+    return load_world(default_scene_path())
+
+
+def test_coffee_machine_reference_agrees_with_the_oracle(apartment) -> None:
+    scene, world = apartment
+    ref = placement_reference(scene, world, "coffee machine")
+    target = resolve_target(scene, "coffee machine")
+    for k, oracle in enumerate(ref.oracle_m):
+        trial = scene.with_placements({target.id: k})
+        want = oracle_path_length(trial, world, Detector(trial, world.geometry), trial.object(target.id))
+        assert oracle == pytest.approx(want, abs=0.06)  # one navigation cell
+    assert sorted(ref.order) == [0, 1]
+    first = ref.order[0]
+    assert ref.path_m[first] == pytest.approx(ref.oracle_m[first], abs=0.06)  # straight to the first
+    second = ref.order[1]
+    assert ref.path_m[second] > ref.oracle_m[second]  # the second pays for the first
+    assert ref.spl[first] == pytest.approx(1.0, abs=0.05)
+    assert ref.mean_spl == pytest.approx(np.mean(ref.spl)) and 0.5 < ref.mean_spl < 1.0
