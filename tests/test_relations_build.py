@@ -17,8 +17,8 @@ from slim_fg.relation_graph.build import (
     build_relation_graph,
     make_entities,
 )
-from slim_fg.relation_graph.compiled import CompiledFactorGraph
 from slim_fg.relation_graph.clamping import room_clamped_beliefs
+from slim_fg.relation_graph.compiled import CompiledFactorGraph
 from slim_fg.relation_graph.consistency_factor import consistency_table, kind_mask
 from slim_fg.relation_graph.exact import brute_force_marginals
 from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
