@@ -19,6 +19,7 @@ ALLOWED: dict[str, set[str]] = {
     "synthetic": {"config"},
     "identity": {"config"},
     "kb_eval": set(),
+    "spl_reference": set(),
     "report": {"config", "metrics", "plan", "store"},
     "harness": {"config", "executors", "identity", "metrics", "plan", "report", "store"},
 }
