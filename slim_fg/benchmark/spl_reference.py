@@ -73,32 +73,34 @@ def placement_reference(scene: Scene, world: SearchWorld, target: str) -> Placem
     cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
     oracle = [float(np.min(from_start[c])) if c.any() else float("inf") for c in cells]
     start_cell = int(np.argmin(np.linalg.norm(free_xy - start, axis=1)))
-    best: tuple[float, tuple[int, ...], list[float], list[float]] | None = None
+    distances: dict[int, NDArray[np.float64]] = {}  # stop cell -> path lengths to every free cell
+
+    def from_cell(cell: int) -> NDArray[np.float64]:
+        if cell not in distances:
+            distances[cell] = grid.distances_from(free_xy[cell]).at(free_xy)
+        return distances[cell]
+
+    best: tuple[tuple[int, ...], list[float], list[float]] | None = None
     for order in itertools.permutations(range(len(cells))):
-        seen_at = [float("nan")] * len(cells)
         here, driven = start_cell, 0.0
-        for k in range(len(cells)):
-            if cells[k][here]:
-                seen_at[k] = 0.0
+        seen_at = [0.0 if c[here] else float("nan") for c in cells]
         for k in order:
             if not np.isnan(seen_at[k]):
                 continue
-            dist = grid.distances_from(free_xy[here]).at(free_xy)
+            dist = from_cell(here)
             options = np.flatnonzero(cells[k] & np.isfinite(dist))
             if options.size == 0:
                 seen_at[k] = float("inf")
                 continue
             here = int(options[np.argmin(dist[options])])
             driven += float(dist[here])
-            for j in range(len(cells)):
-                if np.isnan(seen_at[j]) and cells[j][here]:
-                    seen_at[j] = driven
-        spl = [o / max(o, p) if np.isfinite(p) and p > 0 else (1.0 if p == 0 else 0.0)
+            seen_at = [driven if np.isnan(t) and c[here] else t for t, c in zip(seen_at, cells)]
+        spl = [0.0 if not np.isfinite(p) else 1.0 if p == 0 else o / max(o, p)
                for o, p in zip(oracle, seen_at)]
-        if best is None or float(np.mean(spl)) > float(np.mean(best[3])):
-            best = (float(np.mean(spl)), order, seen_at, spl)
+        if best is None or np.mean(spl) > np.mean(best[2]):
+            best = (order, seen_at, spl)
     assert best is not None
-    return PlacementReference(obj.class_name, tuple(oracle), best[1], tuple(best[2]), tuple(best[3]))
+    return PlacementReference(obj.class_name, tuple(oracle), best[0], tuple(best[1]), tuple(best[2]))
 
 
 __all__ = ["PlacementReference", "detecting_cells", "placement_reference"]
