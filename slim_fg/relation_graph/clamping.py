@@ -5,10 +5,10 @@ Input: a :class:`~slim_fg.relation_graph.build.RelationGraph`, the name of an ob
 pair beliefs ``(P, 6)`` and the weight of each case.
 
 Why. The triplet factors make an object's room a choice among exclusive modes (F_LC: an object In
-two rooms is inconsistent), and loopy BP settles in one mode: with the bundled KB the laptop is
-In bedroom 0.755 and In living room 0.754 before BP, and 0.00 / 1.00 after it, so the search never
-looks for a laptop in a bedroom. Exact inference on 5-entity graphs gives 0.55 / 0.43 where BP
-gives 0.96 / 0.01 (tests/test_relation_clamping.py).
+two rooms is inconsistent), and loopy BP settles in one mode (or in "no room"): with the bundled
+KB the laptop is In bedroom 0.578 and In living room 0.584 before BP, and on a laptop / bed / sofa
+graph BP answers 0.96 / 0.00 where exact inference gives 0.67 / 0.30
+(tests/test_relation_clamping.py); on the apartment's classes it puts the laptop in no room.
 
 How (Weller & Jebara, "Clamping variables and approximate inference", NIPS 2014). The object's
 room relations are clamped to each case c: In room k and Disjoint with every other room, for each
