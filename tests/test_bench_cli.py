@@ -150,3 +150,18 @@ def test_bench_cli_missing_scene_exit_2(tmp_path, capsys):
     assert main(bench_args(str(tmp_path / "nowhere.yaml"), out)) == 2
     assert "scene file not found" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_planning_summary_line():
+    from slim_fg.cli.bench import planning_summary
+
+    records = [
+        {"scene": "a", "planning_times_s": [0.010, 0.030]},
+        {"scene": "b", "planning_times_s": [0.100]},
+        {"scene": "b"},  # an episode that found the target without planning
+    ]
+    assert planning_summary(records) == "planning step median 30 ms over 3 steps (a 20 ms, b 100 ms)"
+    assert planning_summary([{"scene": "a", "planning_times_s": [0.05]}]) == (
+        "planning step median 50 ms over 1 step"
+    )
+    assert planning_summary([{"scene": "a"}]) is None

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from slim_fg.cli.options import add_relations_option
@@ -138,6 +139,9 @@ def run(args: argparse.Namespace) -> int:
         f"{len(result.records)} of {result.n_planned} episodes recorded "
         f"({result.n_run} run now, {result.n_skipped} already done) in {result.wall_time_s:.1f} s"
     )
+    speed = planning_summary(result.records)
+    if speed:
+        print(speed)
     for path in result.outputs:
         print(f"wrote {path}")
     if result.failed:
@@ -150,3 +154,22 @@ def run(args: argparse.Namespace) -> int:
         )
         return 1
     return 0
+
+
+def planning_summary(records: Sequence[Mapping[str, Any]]) -> str | None:
+    """One line: the median planning step [ms] over all records, then per scene; None without
+    step times (records of an older release)."""
+    from slim_fg.benchmark.metrics import planning_median_ms
+
+    overall = planning_median_ms(records)
+    if overall is None:
+        return None
+    scenes = sorted({str(r.get("scene")) for r in records})
+    per_scene = []
+    for scene in scenes:
+        median = planning_median_ms([r for r in records if str(r.get("scene")) == scene])
+        if median is not None:
+            per_scene.append(f"{scene} {median.mean:.0f} ms")
+    detail = f" ({', '.join(per_scene)})" if len(per_scene) > 1 else ""
+    steps = "step" if overall.n == 1 else "steps"
+    return f"planning step median {overall.mean:.0f} ms over {overall.n} {steps}{detail}"
