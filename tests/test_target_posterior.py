@@ -173,7 +173,23 @@ def test_uniform_mode_is_the_uds_prior(world):
 
     marginals, placement = apply_relation_mode("uniform", scene, target, instance_marginals(scene, target))
     assert placement is not None and not placement.informative
-    np.testing.assert_allclose(marginals.belief(target.id, "sofa"), np.full(6, 1 / 6))
+    from slim_fg.relation_graph.relations import Relation
+    from slim_fg.search.world import TOP_SHARE
+
+    # the rows the UDS prior implies: On a class with its share of the furniture footprint area
+    boxes = [o.box for o in scene.landmarks()] + [o.box for o in scene.obstacles if o.kind == "furniture"]
+    total = sum(float(b.size[0] * b.size[1]) for b in boxes)
+    sofa = sum(float(o.box.size[0] * o.box.size[1]) for o in scene.landmarks() if o.class_name == "sofa")
+    row = marginals.belief(target.id, "sofa")
+    assert row[Relation.ON] == pytest.approx(TOP_SHARE * sofa / total)
+    assert row[Relation.DISJOINT] == pytest.approx(1.0 - TOP_SHARE * sofa / total)
+    assert row.sum() == pytest.approx(1.0)
+    floor = {r.class_name: r.area_m2 for r in scene.rooms}
+    kitchen = marginals.belief(target.id, "kitchen")[Relation.IN]
+    assert kitchen == pytest.approx(floor["kitchen"] / sum(floor.values()))
+    supports = placement_truth(scene, target).supports
+    on = sum(marginals.belief(target.id, c)[Relation.ON] for c in supports)
+    assert 0.0 < on <= TOP_SHARE
     post = _posterior(world, placement)
     np.testing.assert_allclose(post.weights, _posterior(world, None).weights)
 

@@ -18,8 +18,12 @@ for the posterior belief (None: the agent reads it off the marginals).
     class holding none (the one with the largest top area in that room; any room if it has
     none). Every other row says Disjoint.
 ``uniform``
-    no relational knowledge: every relation of the target equally likely (1/6 each), and the
-    uniform placement prior (the one UDS assumes).
+    no relational knowledge: the uniform placement prior (the one UDS assumes), and the rows it
+    implies: On a landmark class with that class's share of the furniture-top area (times the
+    prior's top share), In a room class with that class's share of the floor area, Disjoint the
+    rest. Every landmark is as likely per square metre of its top as any other furniture.
+    (Release 0.2.0 set every relation to 1/6; that says the target co-occurs with every landmark
+    at 5/6, which is strong knowledge, not none: U_HS then chased every landmark.)
 
 Only the target's rows change: the landmark-landmark and landmark-room relations stay the KB's.
 """
@@ -35,9 +39,10 @@ from slim_fg.errors import SearchError
 from slim_fg.relation_graph.marginals import InstanceMarginals
 from slim_fg.relation_graph.placement import NO_ROOM, PlacementPrior
 from slim_fg.relation_graph.relations import N_RELATIONS, Relation
-from slim_fg.scene.model import Scene, SceneObject
+from slim_fg.scene.model import Box, Scene, SceneObject
+from slim_fg.search.world import TOP_SHARE
 
-__all__ = ["RELATION_MODES", "PlacementTruth", "apply_relation_mode", "placement_truth"]
+__all__ = ["RELATION_MODES", "PlacementTruth", "apply_relation_mode", "placement_truth", "uniform_shares"]
 
 #: The relation modes of ``slim-fg search / bench --relations``.
 RELATION_MODES: tuple[str, ...] = ("kb", "oracle", "misleading", "uniform")
@@ -97,6 +102,34 @@ def _row(relation: Relation, share: float) -> NDArray[np.float64]:
     row[relation] = share
     row[Relation.DISJOINT] += 1.0 - share
     return row
+
+
+def uniform_shares(scene: Scene, truth: PlacementTruth) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """What the uniform (UDS) prior puts on each landmark class and in each room class.
+
+    Returns ``(support (S,), room (R,))``: :data:`~slim_fg.search.world.TOP_SHARE` times the
+    class's share of the footprint area of all furniture boxes (landmarks and anonymous
+    furniture), and the room class's share of the rooms' floor area (1 without rooms). Footprints
+    stand for the observable tops the prior spreads over.
+    """
+    area = dict.fromkeys(truth.supports, 0.0)
+    total = 0.0
+    boxes: list[tuple[str | None, Box]] = [(o.class_name, o.box) for o in scene.landmarks()]
+    boxes += [(None, o.box) for o in scene.obstacles if o.kind == "furniture"]
+    for class_name, box in boxes:
+        footprint = float(box.size[0] * box.size[1])
+        total += footprint
+        if class_name in area:
+            area[class_name] += footprint
+    support = np.array([TOP_SHARE * area[c] / total if total > 0 else 0.0 for c in truth.supports])
+    if truth.rooms == (NO_ROOM,):
+        return support, np.ones(1)
+    floor = {r: 0.0 for r in truth.rooms}
+    for room in scene.rooms:
+        floor[room.class_name] += room.area_m2
+    room_total = sum(floor.values())
+    room_share = np.array([floor[r] / room_total if room_total > 0 else 1.0 / len(floor) for r in truth.rooms])
+    return support, room_share
 
 
 def _room_centres(scene: Scene) -> dict[str, NDArray[np.float64]]:
@@ -161,8 +194,9 @@ def apply_relation_mode(
     rows: dict[str, NDArray[np.float64]] = {}
     target_class = target.class_name
     if mode == "uniform":
-        uniform = np.full(N_RELATIONS, 1.0 / N_RELATIONS)
-        rows = {c: uniform for c in (*truth.supports, *truth.rooms) if c != NO_ROOM}
+        support_share, room_share = uniform_shares(scene, truth)
+        rows.update({c: _row(Relation.ON, float(s)) for c, s in zip(truth.supports, support_share)})
+        rows.update({r: _row(Relation.IN, float(s)) for r, s in zip(truth.rooms, room_share) if r != NO_ROOM})
         placement = PlacementPrior.uniform(truth.rooms, truth.supports)
     elif mode == "oracle":
         rows.update({c: _row(Relation.ON, float(s)) for c, s in zip(truth.supports, truth.support_share)})
