@@ -22,7 +22,7 @@ for the posterior belief (None: the agent reads it off the marginals).
     implies: On a landmark class with that class's share of the furniture-top area (times the
     prior's top share), In a room class with that class's share of the floor area, Disjoint the
     rest. Every landmark is as likely per square metre of its top as any other furniture.
-    (Release 0.2.0 set every relation to 1/6; that says the target co-occurs with every landmark
+    (Its first version set every relation to 1/6; that says the target co-occurs with every landmark
     at 5/6, which is strong knowledge, not none: U_HS then chased every landmark.)
 
 Only the target's rows change: the landmark-landmark and landmark-room relations stay the KB's.
