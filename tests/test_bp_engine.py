@@ -125,6 +125,15 @@ def test_n5_bp_against_exact(reference: dict) -> None:
     np.testing.assert_allclose(np.array(pgmpy_marginals(graph)), exact, atol=1e-10)
 
 
+def test_log_z_can_be_skipped_without_changing_the_marginals() -> None:
+    graph = read_fg(_graph_path(13))
+    full = run_loopy_bp(graph, PARITY_CONFIG)
+    quick = run_loopy_bp(graph, PARITY_CONFIG, log_z=False)
+    assert np.isfinite(full.log_z) and np.isnan(quick.log_z)
+    assert quick.iterations == full.iterations
+    np.testing.assert_array_equal(quick.stacked(), full.stacked())
+
+
 @pytest.mark.parametrize("n", [5, 6, 7, 8, 13, 20, 30])
 def test_parity_with_libdai_damped_parallel(reference: dict, n: int) -> None:
     ref = reference[str(n)]["BP_PARALL_damp0.5"]

@@ -439,7 +439,9 @@ class _Engine:
         return worst
 
 
-def run_loopy_bp(graph: CompiledFactorGraph | Any, config: BPConfig | None = None) -> BPResult:
+def run_loopy_bp(
+    graph: CompiledFactorGraph | Any, config: BPConfig | None = None, *, log_z: bool = True
+) -> BPResult:
     """Sum-product loopy BP; see the module docstring for schedules and the stopping rule.
 
     Parameters
@@ -450,6 +452,10 @@ def run_loopy_bp(graph: CompiledFactorGraph | Any, config: BPConfig | None = Non
     config : BPConfig, optional
         Settings; default ``BPConfig()``: parallel, damping 0.5, tol 1e-9, 1000 iterations
         (libDAI's damped PARALL; converges on every SLiM benchmark graph).
+    log_z : bool, optional
+        Compute the Bethe log partition function (``BPResult.log_z``; default True). False
+        leaves it NaN and saves its cost (about a tenth of a run on a home's relation graph)
+        where only the marginals are used; the marginals are the same either way.
 
     Returns
     -------
@@ -473,7 +479,7 @@ def run_loopy_bp(graph: CompiledFactorGraph | Any, config: BPConfig | None = Non
             )
         graph = CompiledFactorGraph.from_pgmpy(graph)
     with _blas_threads(config.blas_threads):
-        return _run(graph, config)
+        return _run(graph, config, log_z)
 
 
 def _blas_threads(n: int | None) -> contextlib.AbstractContextManager[object]:
@@ -487,7 +493,7 @@ def _blas_threads(n: int | None) -> contextlib.AbstractContextManager[object]:
     return threadpool_limits(limits=n, user_api="blas")
 
 
-def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
+def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BPResult:
     check_evidence(graph)  # Z = 0 would give floored, made-up beliefs
     eng = _Engine(graph, config)
     fast = eng.uniform_card and config.schedule == "parallel" and not (
@@ -520,7 +526,8 @@ def _run(graph: CompiledFactorGraph, config: BPConfig) -> BPResult:
             )
     _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
     return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
-                    tuple(history), graph.variable_names, _bethe_log_z(eng, msg))
+                    tuple(history), graph.variable_names,
+                    _bethe_log_z(eng, msg) if log_z else float("nan"))
 
 
 def _run_generic(

@@ -284,4 +284,4 @@ def infer_relation_marginals(
             graph.entities, graph.pairs, mixed.beliefs, mixed.iterations, mixed.converged,
             graph.prior_name, config,
         )
-    return marginals_from_bp(graph, run_loopy_bp(graph.compiled, config))
+    return marginals_from_bp(graph, run_loopy_bp(graph.compiled, config, log_z=False))
