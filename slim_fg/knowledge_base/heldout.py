@@ -291,6 +291,7 @@ def write_heldout_halves(
 __all__ = [
     "CAPTION_BLOCK",
     "HeldoutHalves",
+    "HeldoutScores",
     "caption_heldout_counts",
     "heldout_counts",
     "mean_scores",
