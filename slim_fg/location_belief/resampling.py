@@ -11,7 +11,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from slim_fg.location_belief.config import RESAMPLERS
 
-__all__ = ["multinomial_resample", "resample", "stratified_resample", "systematic_resample"]
+__all__ = [
+    "multinomial_resample",
+    "resample",
+    "stratified_resample",
+    "systematic_picks",
+    "systematic_resample",
+]
 
 
 def _check_weights(weights: ArrayLike) -> NDArray[np.float64]:
@@ -54,6 +60,19 @@ def systematic_resample(weights: ArrayLike, *, rng: np.random.Generator, n: int 
     count = w.size if n is None else int(n)
     positions = (rng.random() + np.arange(count)) / count
     return _search(np.cumsum(w), positions)
+
+
+def systematic_picks(weights: NDArray[np.float64], n: int) -> NDArray[np.intp]:
+    """``n`` indices by deterministic systematic resampling (offset 1/2): no generator used.
+
+    ``weights`` (M,) >= 0 with a positive sum (unnormalised); returns (n,) sorted indices, the
+    heaviest points repeated. Used where a belief must stand for itself by a few points without
+    a random draw (the planner's anchors, the posterior's display sample).
+    """
+    cumulative = np.cumsum(weights)
+    cumulative /= cumulative[-1]
+    picks = np.searchsorted(cumulative, (np.arange(n) + 0.5) / n)
+    return np.minimum(picks, weights.shape[0] - 1).astype(np.intp)
 
 
 def stratified_resample(weights: ArrayLike, *, rng: np.random.Generator, n: int | None = None) -> NDArray[np.intp]:

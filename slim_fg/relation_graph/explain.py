@@ -104,16 +104,16 @@ def explain_support(
     j = model._object(support)
     room_info: dict[str, dict[str, float | None]] = {}
     p_rooms = model.prior(target, [support], list(rooms)).room if rooms else np.ones(0)
-    pair_table = _pair_table(model)
+    hk_table, covered = model.housekeep_support_given_room, model.housekeep_covered
     total = 0.0
     for k, room in enumerate(rooms):
         col = model._room_col[room]
-        hk = _housekeep(kb, model, target, room, support)
+        hk = float(hk_table[i, col, j]) if hk_table is not None and covered is not None and covered[i, col] else None
         present = 1.0 if presence is None else float(presence.get(support, {}).get(room, 0.0))
         p_support = float(model.support_given_room[i, col, j])
         room_info[room] = {
             "room": float(p_rooms[k]),
-            "pair": float(pair_table[i, col, j]),
+            "pair": float(model.pairwise_support_given_room[i, col, j]),
             "housekeep": hk,
             "support": p_support,
             "present": present,
@@ -123,26 +123,6 @@ def explain_support(
         target, support, sources, distribution, float(prior), room_info,
         float(model.config.housekeep_weight), total, bp_marginal,
     )
-
-
-def _pair_table(model: PlacementModel) -> np.ndarray:
-    """P_pair(s | o, r) (O, R, O) without Housekeep's mix."""
-    joint = model.support_given_object[:, None, :] * model.direct_room.T[None, :, :]
-    result: np.ndarray = joint / np.maximum(joint.sum(axis=2, keepdims=True), 1e-300)
-    return result
-
-
-def _housekeep(kb: Any, model: PlacementModel, target: str, room: str, support: str) -> float | None:
-    """Housekeep's P(support | target, room), or None where it did not judge (target, room)."""
-    votes = getattr(kb, "room_support", {}).get("housekeep")
-    if votes is None:
-        return None
-    o, r, s = kb.index(target), kb.index(room), kb.index(support)
-    judged = np.asarray(votes.judged[o, r])
-    if not judged.sum() > 0:
-        return None
-    p = np.where(judged > 0, np.asarray(votes.plausible[o, r]) / np.maximum(judged, 1e-300), 0.0)
-    return float(p[s] / p.sum()) if p.sum() > 0 else None
 
 
 def on_in(row: np.ndarray) -> float:

@@ -115,8 +115,11 @@ class PlacementModel:
         self.direct_room = (inside + b / max(room.size, 1)) / (inside.sum(1, keepdims=True) + b)
         # P_pair(s | o, r) = P(s | o) P(r | s) / sum_s' ...: (O, R, O)
         joint = self.support_given_object[:, None, :] * self.direct_room.T[None, :, :]
-        pair = joint / np.maximum(joint.sum(axis=2, keepdims=True), 1e-300)
-        self.support_given_room = self._with_housekeep(pair)
+        #: (O, R, O) P_pair(s | o, r), the pairwise part before Housekeep's mix
+        self.pairwise_support_given_room = joint / np.maximum(joint.sum(axis=2, keepdims=True), 1e-300)
+        #: (O, R, O) Housekeep's P_hk(s | o, r) and (O, R) where it judged (o, r); None without it
+        self.housekeep_support_given_room, self.housekeep_covered = self._housekeep_table()
+        self.support_given_room = self._with_housekeep(self.pairwise_support_given_room)
         via_support = self.support_given_object @ self.direct_room  # (O, R)
         lam = float(config.room_direct_weight)
         self.room_given_object = lam * self.direct_room + (1.0 - lam) * via_support
@@ -134,23 +137,28 @@ class PlacementModel:
             total += float(self.config.source_weights.get(source, 0.0)) * array
         return total
 
-    def _with_housekeep(self, pair: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Mix Housekeep's P(s | o, r) into ``pair`` (O, R, O) where it judged (o, r)."""
-        w = float(self.config.housekeep_weight)
+    def _housekeep_table(self) -> tuple[NDArray[np.float64] | None, NDArray[np.bool_] | None]:
+        """Housekeep's P_hk(s | o, r) = p(o, r, s) / sum_s' p(o, r, s') (O, R, O), p = plausible
+        / judged votes, and (O, R) where it judged (o, r) and found some support plausible."""
         votes = getattr(self.kb, "room_support", {}).get("housekeep")
-        if votes is None or w == 0.0:
-            return pair
+        if votes is None:
+            return None, None
         obj, room = self.object_index, self.room_index
         cells = np.ix_(obj, room, obj)
         judged = np.asarray(votes.judged)[cells]
         plausible = np.asarray(votes.plausible)[cells]
         p = np.where(judged > 0, plausible / np.maximum(judged, 1e-300), 0.0)
         total = p.sum(axis=2, keepdims=True)
-        covered = total[..., 0] > 0  # (O, R) Housekeep judged (o, r) and found somewhere plausible
-        hk = p / np.maximum(total, 1e-300)
-        mixed = np.where(covered[..., None], (1.0 - w) * pair + w * hk, pair)
-        result: NDArray[np.float64] = mixed
-        return result
+        return p / np.maximum(total, 1e-300), total[..., 0] > 0
+
+    def _with_housekeep(self, pair: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Mix Housekeep's P(s | o, r) into ``pair`` (O, R, O) where it judged (o, r)."""
+        w = float(self.config.housekeep_weight)
+        hk, covered = self.housekeep_support_given_room, self.housekeep_covered
+        if hk is None or covered is None or w == 0.0:
+            return pair
+        mixed: NDArray[np.float64] = np.where(covered[..., None], (1.0 - w) * pair + w * hk, pair)
+        return mixed
 
     # --- answers ----------------------------------------------------------------------------
     def _object(self, name: str) -> int:

@@ -26,7 +26,7 @@ Three relation models (``relation_model``):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -47,6 +47,7 @@ from slim_fg.scene.model import Scene, SceneObject
 __all__ = [
     "RELATION_MODELS",
     "SEARCH_BP_CONFIG",
+    "class_entities",
     "class_marginals",
     "instance_classes",
     "instance_marginals",
@@ -64,17 +65,20 @@ RELATION_MODELS: tuple[str, ...] = ("placement", "clamped", "plain")
 SEARCH_BP_CONFIG = BPConfig(tol=1e-6)
 
 
-def scene_entities(scene: Scene, target: SceneObject) -> list[Entity]:
-    """Relation-graph entities: one per distinct class of the target, landmarks and rooms.
-
-    The target's class first, then the landmark classes, then the room classes, sorted.
-    """
-    landmark_classes = sorted({o.class_name for o in scene.landmarks()} - {target.class_name})
-    room_classes = sorted({r.class_name for r in scene.rooms})
-    entities = [Entity(target.class_name, target.class_name, "object")]
-    entities += [Entity(c, c, "object") for c in landmark_classes]
-    entities += [Entity(c, c, "room") for c in room_classes]
+def class_entities(target_class: str, landmark_classes: Iterable[str], room_classes: Iterable[str]) -> list[Entity]:
+    """Relation-graph entities, one per distinct class: the target's class first, then the
+    landmark classes (without the target's), then the room classes, each sorted."""
+    entities = [Entity(target_class, target_class, "object")]
+    entities += [Entity(c, c, "object") for c in sorted(set(landmark_classes) - {target_class})]
+    entities += [Entity(c, c, "room") for c in sorted(set(room_classes))]
     return entities
+
+
+def scene_entities(scene: Scene, target: SceneObject) -> list[Entity]:
+    """:func:`class_entities` of the scene's target, landmarks and rooms."""
+    return class_entities(
+        target.class_name, (o.class_name for o in scene.landmarks()), (r.class_name for r in scene.rooms)
+    )
 
 
 def instance_classes(scene: Scene, target: SceneObject) -> dict[str, str]:

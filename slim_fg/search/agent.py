@@ -39,7 +39,6 @@ from slim_fg.search.resting import ObservableResting
 from slim_fg.search.target_belief import TargetPosterior
 from slim_fg.search.view_candidates import (
     approach_candidates,
-    joined,
     lookahead_choice,
     observer_candidates,
 )
@@ -261,9 +260,8 @@ class SearchAgent:
         """
         from slim_fg.errors import SearchError
         from slim_fg.knowledge_base import load_knowledge_base
-        from slim_fg.relation_graph.build import Entity
         from slim_fg.relation_graph.marginals import InstanceMarginals
-        from slim_fg.relation_graph.scene_marginals import target_marginals
+        from slim_fg.relation_graph.scene_marginals import class_entities, target_marginals
         from slim_fg.search.methods import get_method
         from slim_fg.seeding import make_rng
         from slim_fg.vocabulary import load_vocabulary
@@ -297,11 +295,9 @@ class SearchAgent:
         if spec.use_context:
             prior = kb if hasattr(kb, "distribution") else load_knowledge_base(kb)
             # Class-level graph, answered per instance (InstanceMarginals).
-            object_classes = sorted({s.class_name for s in landmark_specs} - {target_spec.class_name})
-            room_classes = sorted({r.class_name for r in world.rooms})
-            entities = [Entity(target_spec.class_name, target_spec.class_name, "object")]
-            entities += [Entity(c, c, "object") for c in object_classes]
-            entities += [Entity(c, c, "room") for c in room_classes]
+            entities = class_entities(
+                target_spec.class_name, (s.class_name for s in landmark_specs), (r.class_name for r in world.rooms)
+            )
             class_of = {target_spec.name: target_spec.class_name}
             class_of.update({s.name: s.class_name for s in landmark_specs})
             class_of.update({r.name: r.class_name for r in world.rooms})
@@ -520,7 +516,7 @@ class SearchAgent:
                 scoring, distances, n, height, self.world.region.max_range_m(self.target.class_name)
             )
             if self.posterior is not None:
-                extra = joined(extra, observer_candidates(self.posterior, self.world, n, height))
+                extra = extra.concatenated(observer_candidates(self.posterior, self.world, n, height))
         choice = select_next_view(
             target_gmm,
             landmark_gmms,

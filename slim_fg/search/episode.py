@@ -34,12 +34,10 @@ from numpy.typing import NDArray
 from slim_fg.errors import SceneError
 from slim_fg.location_belief import MeasurementConfig, ObjectSpec, RelationBeliefs
 from slim_fg.location_gmm import LocationGMM
-from slim_fg.relation_graph.build import Entity
-from slim_fg.relation_graph.marginals import InstanceMarginals, RelationMarginals
+from slim_fg.relation_graph.marginals import InstanceMarginals
 from slim_fg.relation_graph.placement import PlacementPrior
 from slim_fg.relation_graph.scene_marginals import (
     RELATION_MODELS,
-    class_marginals,
     instance_classes,
     instance_marginals,
     scene_entities,
@@ -234,14 +232,6 @@ def load_world(
     if not path.is_file():
         raise SceneError(f"{path}: scene file not found")
     return _cached_world(str(path.resolve()), path.stat().st_mtime, config or WorldConfig())
-
-
-def relation_marginals(
-    entities: list[Entity], kb_path: str | Path | None = None, *, relation_model: str = "placement"
-) -> RelationMarginals:
-    """Class-level marginals B(R_ij) for ``entities`` (the target first), cached per process
-    (:func:`slim_fg.relation_graph.scene_marginals.class_marginals`, no map evidence)."""
-    return class_marginals(entities, kb_path, relation_model=relation_model)[0]
 
 
 def noisy_priors(
@@ -607,7 +597,6 @@ __all__ = [
     "oracle_path_length",
     "plan_move",
     "prepare_search",
-    "relation_marginals",
     "resolve_target",
     "run_episode",
     "run_search",

@@ -39,7 +39,7 @@ from slim_fg.errors import SearchError
 from slim_fg.relation_graph.marginals import InstanceMarginals
 from slim_fg.relation_graph.placement import NO_ROOM, PlacementPrior
 from slim_fg.relation_graph.relations import N_RELATIONS, Relation
-from slim_fg.scene.model import Box, Scene, SceneObject
+from slim_fg.scene.model import Scene, SceneObject
 from slim_fg.search.world import TOP_SHARE
 
 __all__ = ["RELATION_MODES", "PlacementTruth", "apply_relation_mode", "placement_truth", "uniform_shares"]
@@ -104,6 +104,19 @@ def _row(relation: Relation, share: float) -> NDArray[np.float64]:
     return row
 
 
+def _landmark_footprints(scene: Scene, room: str | None = None) -> dict[str, float]:
+    """Landmark class -> the summed footprint area of its instances [m2] (those in a room of
+    class ``room`` only, if given)."""
+    area: dict[str, float] = {}
+    for obj in scene.landmarks():
+        if room is not None:
+            k = scene.room_at(obj.box.center[None, :])[0] if scene.rooms else -1
+            if room != NO_ROOM and not (k >= 0 and scene.rooms[int(k)].class_name == room):
+                continue
+        area[obj.class_name] = area.get(obj.class_name, 0.0) + float(obj.box.size[0] * obj.box.size[1])
+    return area
+
+
 def uniform_shares(scene: Scene, truth: PlacementTruth) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """What the uniform (UDS) prior puts on each landmark class and in each room class.
 
@@ -112,16 +125,10 @@ def uniform_shares(scene: Scene, truth: PlacementTruth) -> tuple[NDArray[np.floa
     furniture), and the room class's share of the rooms' floor area (1 without rooms). Footprints
     stand for the observable tops the prior spreads over.
     """
-    area = dict.fromkeys(truth.supports, 0.0)
-    total = 0.0
-    boxes: list[tuple[str | None, Box]] = [(o.class_name, o.box) for o in scene.landmarks()]
-    boxes += [(None, o.box) for o in scene.obstacles if o.kind == "furniture"]
-    for class_name, box in boxes:
-        footprint = float(box.size[0] * box.size[1])
-        total += footprint
-        if class_name in area:
-            area[class_name] += footprint
-    support = np.array([TOP_SHARE * area[c] / total if total > 0 else 0.0 for c in truth.supports])
+    area = _landmark_footprints(scene)
+    furniture = [float(o.box.size[0] * o.box.size[1]) for o in scene.obstacles if o.kind == "furniture"]
+    total = sum(area.values()) + sum(furniture)
+    support = np.array([TOP_SHARE * area.get(c, 0.0) / total if total > 0 else 0.0 for c in truth.supports])
     if truth.rooms == (NO_ROOM,):
         return support, np.ones(1)
     floor = {r: 0.0 for r in truth.rooms}
@@ -160,16 +167,9 @@ def _misleading_choice(scene: Scene, truth: PlacementTruth) -> tuple[str, str]:
     wrong = [c for c, s in zip(truth.supports, support_share) if s == 0.0] or list(truth.supports)
     if not wrong:
         raise SearchError("the scene has no landmark class for a misleading relation")
-    area = {c: 0.0 for c in wrong}
-    area_anywhere = dict(area)
-    for obj in scene.landmarks():
-        if obj.class_name not in area:
-            continue
-        footprint = float(obj.box.size[0] * obj.box.size[1])
-        area_anywhere[obj.class_name] += footprint
-        k = scene.room_at(obj.box.center[None, :])[0] if scene.rooms else -1
-        if room == NO_ROOM or (k >= 0 and scene.rooms[int(k)].class_name == room):
-            area[obj.class_name] += footprint
+    in_room, anywhere = _landmark_footprints(scene, room), _landmark_footprints(scene)
+    area = {c: in_room.get(c, 0.0) for c in wrong}
+    area_anywhere = {c: anywhere.get(c, 0.0) for c in wrong}
     pick = area if any(v > 0 for v in area.values()) else area_anywhere
     support = max(pick, key=lambda c: (pick[c], c))
     return room, support

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 from slim_fg.location_belief import MeasurementConfig, ObjectParticles, ObjectSpec
 from slim_fg.location_belief.lattice import LatticePosterior, view_log_likelihood
 from slim_fg.location_belief.potentials import detection_sigma
+from slim_fg.location_belief.resampling import systematic_picks
 from slim_fg.observation import Observation
 from slim_fg.relation_graph.placement import NO_ROOM, PlacementPrior
 from slim_fg.search.world import TOP_SHARE, SearchWorld
@@ -71,14 +72,6 @@ CELL_SUBPOINTS = 2
 #: Points of the deterministic sample that stands for the posterior (display, the landmarks'
 #: context, the GMM's candidates).
 SAMPLE_POINTS = 100
-
-
-def _systematic_picks(weights: NDArray[np.float64], n: int) -> NDArray[np.intp]:
-    """``n`` indices by deterministic systematic resampling (offset 1/2): no generator used."""
-    cumulative = np.cumsum(weights)
-    cumulative /= cumulative[-1]
-    picks = np.searchsorted(cumulative, (np.arange(n) + 0.5) / n)
-    return np.minimum(picks, weights.shape[0] - 1).astype(np.intp)
 
 
 class TargetPosterior:
@@ -391,7 +384,7 @@ class TargetPosterior:
         ``n``; each keeps its posterior mass as its weight."""
         w = self.weights
         n = min(n, w.size)
-        picks = np.unique(_systematic_picks(w, n))
+        picks = np.unique(systematic_picks(w, n))
         if picks.size < n:
             rest = np.setdiff1d(np.argsort(-w, kind="stable"), picks, assume_unique=True)
             picks = np.concatenate([picks, rest[: n - picks.size]])

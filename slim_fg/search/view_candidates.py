@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError
+from slim_fg.location_belief.resampling import systematic_picks
 from slim_fg.scene.navigation import DistanceField
 from slim_fg.search.target_belief import TargetPosterior
 from slim_fg.search.world import SearchWorld
@@ -32,29 +33,12 @@ from slim_fg.view_planning.utility import UtilityConfig
 __all__ = [
     "LOOKAHEAD_CANDIDATES",
     "approach_candidates",
-    "joined",
     "lookahead_choice",
     "observer_candidates",
-    "systematic_indices",
 ]
 
 #: Candidates (the best by utility) that the two-step look-ahead pairs up.
 LOOKAHEAD_CANDIDATES = 12
-
-
-def systematic_indices(weights: NDArray[np.float64], n: int) -> NDArray[np.intp]:
-    """``n`` indices by deterministic systematic resampling (offset 1/2)."""
-    cumulative = np.cumsum(weights) / np.sum(weights)
-    return np.minimum(np.searchsorted(cumulative, (np.arange(n) + 0.5) / n), weights.size - 1)
-
-
-def joined(a: ViewCandidates, b: ViewCandidates) -> ViewCandidates:
-    """Candidates of ``a`` then ``b``."""
-    return ViewCandidates(
-        np.vstack([a.poses_xyyaw, b.poses_xyyaw]), np.vstack([a.targets, b.targets]),
-        np.concatenate([a.component, b.component]), np.concatenate([a.weight, b.weight]),
-        a.camera_height_m,
-    )
 
 
 def observer_candidates(
@@ -63,7 +47,7 @@ def observer_candidates(
     """For the ``n`` heaviest posterior points (deterministic systematic picks), the reachable
     pose the map's observability test found to see each: a candidate that sees its point even
     where every circle around it is blocked (a cup in a corner beside a coffee machine)."""
-    picks = np.unique(systematic_indices(posterior.weights, n))
+    picks = np.unique(systematic_picks(posterior.weights, n))
     lattice = posterior.index[picks]
     position = world.observing_position(posterior.class_name)[lattice]
     ok = position >= 0
@@ -87,7 +71,7 @@ def approach_candidates(
             return None
 
     w = np.asarray(cloud.weights, dtype=np.float64)
-    picks = systematic_indices(w, n)
+    picks = systematic_picks(w, n)
     anchors = np.unique(np.asarray(cloud.positions)[picks], axis=0)
     return approach_view_candidates(anchors, path_to, camera_height_m, range_m)
 

@@ -106,6 +106,16 @@ class ViewCandidates:
     def __len__(self) -> int:
         return int(self.poses_xyyaw.shape[0])
 
+    def concatenated(self, other: ViewCandidates) -> ViewCandidates:
+        """These candidates, then ``other``'s (this camera height)."""
+        return ViewCandidates(
+            np.vstack([self.poses_xyyaw, other.poses_xyyaw]),
+            np.vstack([self.targets, other.targets]),
+            np.concatenate([self.component, other.component]),
+            np.concatenate([self.weight, other.weight]),
+            self.camera_height_m,
+        )
+
     @property
     def T_world_camera(self) -> NDArray[np.float64]:
         """(n, 4, 4) camera transforms of the candidates."""

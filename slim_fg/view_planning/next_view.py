@@ -257,17 +257,6 @@ def landmark_visibility(
     return score, visible
 
 
-def _concatenate(a: ViewCandidates, b: ViewCandidates) -> ViewCandidates:
-    """Candidates of ``a`` then ``b`` (same camera height)."""
-    return ViewCandidates(
-        np.vstack([a.poses_xyyaw, b.poses_xyyaw]),
-        np.vstack([a.targets, b.targets]),
-        np.concatenate([a.component, b.component]),
-        np.concatenate([a.weight, b.weight]),
-        a.camera_height_m,
-    )
-
-
 def _stacked(region: RegionFn) -> RegionManyFn:
     """E of many poses from a one-pose region test (a loop over poses)."""
 
@@ -400,11 +389,11 @@ def select_next_view(
                 n_anchors=cfg.particle_anchors,
                 radii_m=tuple(r * scale for r in (1.0, 1.6, 2.2)),
             )
-            candidates = _concatenate(candidates, extra)
+            candidates = candidates.concatenated(extra)
             extra_clear = np.asarray(clearance(extra.poses_xyyaw[:, :2]), dtype=np.float64).reshape(-1)
             clear = np.concatenate([clear, np.where(np.isnan(extra_clear), -np.inf, extra_clear)])
         if by_mass and extra_candidates is not None and len(extra_candidates):
-            candidates = _concatenate(candidates, extra_candidates)
+            candidates = candidates.concatenated(extra_candidates)
             extra_clear = np.asarray(
                 clearance(extra_candidates.poses_xyyaw[:, :2]), dtype=np.float64
             ).reshape(-1)
