@@ -191,7 +191,7 @@ def run_marginals(args: argparse.Namespace) -> int:
         from slim_fg.relation_graph.explain import explain_support, on_in
 
         assert target is not None
-        plain = infer_relation_marginals(entities, kb, bp_config)
+        plain = marginals if model == "plain" else infer_relation_marginals(entities, kb, bp_config)
         rooms = [e for e in entities if kb.vocabulary.get(e).is_room]
         text = explain_support(kb, target, explain, rooms, bp_marginal=on_in(plain.belief(target, explain)))
         print()
