@@ -218,3 +218,45 @@ def test_relation_mode_is_recorded_and_changes_the_configuration_hash(world):
     record = run_episode(str(TWO_ROOMS), "cup", "ids-unknown", 3, 0, relations="oracle", oracle=False)
     assert record["relations"] == "oracle"
     assert episode_config(with_relations("default", "misleading")) != episode_config("default")
+
+
+def test_particle_votes_match_the_footprint_distance_box_by_box(world):
+    # The vectorised votes (all landmarks' particles x furniture boxes at once) against the
+    # definition: each particle votes exp(-d^2 / 2 s^2) for a box, d its distance to the box's
+    # footprint in the box's own frame, weighted by the particle's weight, normalised over boxes.
+    from slim_fg.location_belief import ObjectParticles
+    from slim_fg.search.target_belief import MEMBERSHIP_STD_M
+
+    post = _posterior(world, None)
+    rng = np.random.default_rng(7)
+    spec = post.target
+    beliefs = {
+        f"lm{k}": ObjectParticles(spec, np.column_stack([rng.uniform(0, 8, 50), rng.uniform(0, 4, 50), np.zeros(50)]),
+                                  np.log(rng.uniform(0.1, 1.0, 50)))
+        for k in range(3)
+    }
+    votes = post._particle_votes(beliefs)
+    expect = []
+    for belief in beliefs.values():
+        row = np.zeros(len(post._boxes))
+        for b, box in enumerate(post._boxes):
+            if not post._furniture[b]:
+                continue
+            for p, w in zip(belief.positions[:, :2], belief.weights):
+                local = (p - box.center[:2]) @ box.rotation[:2, :2]
+                d = np.linalg.norm(np.maximum(np.abs(local) - 0.5 * box.size[:2], 0.0))
+                row[b] += w * np.exp(-0.5 * d**2 / MEMBERSHIP_STD_M**2)
+        expect.append(row / row.sum())
+    np.testing.assert_allclose(votes[spec.class_name], np.mean(expect, axis=0), rtol=1e-12, atol=1e-15)
+    inside = post._boxes[int(np.flatnonzero(post._furniture)[0])].center[:2]
+    assert post._footprint_distance(inside)[int(np.flatnonzero(post._furniture)[0])] == 0.0
+
+
+def test_footprint_distance_of_a_rotated_box(world):
+    post = _posterior(world, None)
+    a = np.pi / 6
+    rotation = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])  # box-to-world
+    post.__dict__["_footprints"] = (np.array([[2.0, 1.0]]), rotation[None], np.array([[1.0, 0.25]]))
+    along, across = rotation[:, 0], rotation[:, 1]
+    xy = np.array([[2.0, 1.0], [2.0, 1.0] + 1.5 * along, [2.0, 1.0] + 0.75 * across, [2.0, 1.0] + 0.9 * along])
+    np.testing.assert_allclose(np.sqrt(post._footprint_d2(xy)[0]), [0.0, 0.5, 0.5, 0.0], atol=1e-12)

@@ -31,6 +31,7 @@ cell), so the perfect detector empties a fully seen cell exactly and a half-seen
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -158,19 +159,47 @@ class TargetPosterior:
     def _particle_votes(self, landmarks: Mapping[str, ObjectParticles]) -> dict[str, NDArray[np.float64]]:
         """Landmark class -> (B,) the class's landmark particles' votes per furniture box (mean over
         its instances of each belief's share near the box, normalised over boxes)."""
+        beliefs = list(landmarks.values())
+        if not beliefs:
+            return {}
+        furniture = np.flatnonzero(self._furniture)
+        votes = np.zeros((len(beliefs), len(self._boxes)))  # (L, B)
+        if furniture.size:
+            xy = np.concatenate([b.positions[:, :2] for b in beliefs])  # (N, 2), all landmarks' particles
+            weights = np.concatenate([b.weights for b in beliefs])
+            starts = np.cumsum([0] + [b.positions.shape[0] for b in beliefs[:-1]])
+            near = np.exp(-0.5 * self._footprint_d2(xy) / MEMBERSHIP_STD_M**2) * weights  # (F, N)
+            votes[:, furniture] = np.add.reduceat(near, starts, axis=1).T
+        total = votes.sum(axis=1, keepdims=True)
+        votes = np.where(total > 0, votes / np.where(total > 0, total, 1.0), votes)
         out: dict[str, list[NDArray[np.float64]]] = {}
-        for belief in landmarks.values():  # a loop over landmarks (tens)
-            xy = belief.positions[:, :2]
-            votes = np.zeros(len(self._boxes))
-            for b in np.flatnonzero(self._furniture):  # boxes (tens); vectorised over particles
-                box = self._boxes[b]
-                local = (xy - box.center[:2]) @ box.rotation[:2, :2]
-                outside = np.maximum(np.abs(local) - 0.5 * box.size[:2], 0.0)
-                d2 = np.sum(outside * outside, axis=1)
-                votes[b] = float(belief.weights @ np.exp(-0.5 * d2 / MEMBERSHIP_STD_M**2))
-            total = votes.sum()
-            out.setdefault(belief.class_name, []).append(votes / total if total > 0 else votes)
+        for belief, row in zip(beliefs, votes):
+            out.setdefault(belief.class_name, []).append(row)
         return {c: np.mean(v, axis=0) for c, v in out.items()}
+
+    def _footprint_d2(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(F, M) squared distance [m2] from each of ``xy`` (M, 2) to each furniture footprint (0
+        inside)."""
+        centres, rotations, halves = self._footprints
+        ox = xy[None, :, 0] - centres[:, 0, None]  # (F, M) [m]
+        oy = xy[None, :, 1] - centres[:, 1, None]
+        lx = np.abs(ox * rotations[:, 0, 0, None] + oy * rotations[:, 1, 0, None]) - halves[:, 0, None]
+        ly = np.abs(ox * rotations[:, 0, 1, None] + oy * rotations[:, 1, 1, None]) - halves[:, 1, None]
+        lx, ly = np.maximum(lx, 0.0), np.maximum(ly, 0.0)
+        result: NDArray[np.float64] = lx * lx + ly * ly
+        return result
+
+    @cached_property
+    def _footprints(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The furniture boxes' footprints: centres (F, 2), rotations (F, 2, 2), half sizes (F, 2)."""
+        boxes = [self._boxes[b] for b in np.flatnonzero(self._furniture)]
+        if not boxes:
+            return np.zeros((0, 2)), np.zeros((0, 2, 2)), np.zeros((0, 2))
+        return (
+            np.array([b.center[:2] for b in boxes], dtype=np.float64),
+            np.array([b.rotation[:2, :2] for b in boxes], dtype=np.float64),
+            np.array([0.5 * np.asarray(b.size[:2]) for b in boxes], dtype=np.float64),
+        )
 
     def box_classes(self, landmarks: Mapping[str, ObjectParticles]) -> dict[str, NDArray[np.float64]]:
         """Landmark class -> (B,) P(furniture box b is a landmark of that class).
@@ -292,7 +321,6 @@ class TargetPosterior:
             near_hit = np.zeros(n_boxes, dtype=bool)
             for det in hits:
                 d = self._footprint_distance(det.position_m[:2])
-                d[~self._furniture] = np.inf
                 b = int(np.argmin(d))
                 if d[b] <= DETECTION_TO_BOX_M:
                     found[b] = True
@@ -307,11 +335,11 @@ class TargetPosterior:
                 self._not_class.setdefault(c, np.zeros(n_boxes))[seen] += step
 
     def _footprint_distance(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """(B,) distance [m] from a point to each box's footprint (0 inside)."""
-        out = np.empty(len(self._boxes))
-        for b, box in enumerate(self._boxes):
-            local = (np.asarray(xy, dtype=np.float64) - box.center[:2]) @ box.rotation[:2, :2]
-            out[b] = float(np.linalg.norm(np.maximum(np.abs(local) - 0.5 * box.size[:2], 0.0)))
+        """(B,) distance [m] from a point (2,) to each furniture box's footprint (0 inside; inf for
+        walls)."""
+        out = np.full(len(self._boxes), np.inf)
+        point = np.asarray(xy, dtype=np.float64).reshape(1, 2)
+        out[self._furniture] = np.sqrt(self._footprint_d2(point)[:, 0])
         return out
 
     def refresh_prior(self, landmarks: Mapping[str, ObjectParticles]) -> None:
