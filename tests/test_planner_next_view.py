@@ -199,3 +199,48 @@ def test_landmark_mass_term_uses_the_cloud_class_and_cooccurrence() -> None:
     assert calls == ["cup", "sofa"]  # the table's points in the cup's E; bed (CoOccur 0) skipped
     np.testing.assert_allclose(score, [1.0, 1.0])
     np.testing.assert_allclose(visible, [[0.8 * 0.25, 0.5 * 0.5], [0.8, 0.5]])
+
+
+def _visible_mass_planner(exact_mass, rerank: int = 8):  # type: ignore[no-untyped-def]
+    """Two heavy spots 4 m apart; the first pass sees 0.6 at the east one, 0.4 at the west one."""
+    from slim_fg.view_planning.next_view import ParticleCloud
+
+    points = np.array([[3.0, 0.0, 0.75], [-3.0, 0.0, 0.75]])
+    cloud = ParticleCloud(points, np.array([0.6, 0.4]))
+    target = _gmm(points.tolist(), [0.6, 0.4])
+    cfg = replace(PlannerConfig(), particle_anchors=0, rerank_candidates=rerank)
+    return _select_next_view(
+        target, {}, {}, np.zeros(2), None, free, None, cfg, target_class="cup", method="direct",
+        target_particles=cloud, exact_mass=exact_mass,
+    )
+
+
+def test_rerank_uses_the_exact_mass_of_the_best_candidates() -> None:
+    # The update will remove only 0.1 at the east spot (E cuts its cells; the rest is already
+    # seen): the planner must go west, and report the mass it will really see there.
+    def exact(T):  # type: ignore[no-untyped-def]
+        return np.where(T[:, 0, 3] > 0.0, 0.1, 0.4)
+
+    calls: list[int] = []
+
+    def counted(T):  # type: ignore[no-untyped-def]
+        calls.append(T.shape[0])
+        return exact(T)
+
+    choice = _visible_mass_planner(counted)
+    assert choice.pose_xyyaw[0] < 0.0
+    assert choice.visible_mass[choice.index] == pytest.approx(0.4)
+    assert calls and max(calls) <= 8  # a few poses at a time, not every candidate
+    assert np.isfinite(choice.utility) and choice.utility == np.max(choice.utilities)
+    # without re-scoring, the first pass's 0.6 wins
+    assert _visible_mass_planner(counted, rerank=0).pose_xyyaw[0] > 0.0
+
+
+def test_rerank_drops_a_candidate_that_sees_too_little() -> None:
+    def exact(T):  # type: ignore[no-untyped-def]
+        return np.where(T[:, 0, 3] > 0.0, 0.0, 0.4)  # the east spot is already seen
+
+    choice = _visible_mass_planner(exact)
+    assert choice.pose_xyyaw[0] < 0.0
+    east = choice.candidates.poses_xyyaw[:, 0] > 0.0
+    assert not np.any(choice.feasible[east & np.isfinite(choice.visible_mass) & (choice.visible_mass == 0.0)])

@@ -220,6 +220,31 @@ def test_relation_mode_is_recorded_and_changes_the_configuration_hash(world):
     assert episode_config(with_relations("default", "misleading")) != episode_config("default")
 
 
+def test_seen_mass_is_what_the_view_removes(world):
+    # The planner's re-scoring: for several poses at once, the mass the perfect detector's view
+    # removes (cells E only cuts count by the share inside), equal to coverage @ weights.
+    _scene, search_world = world
+    post = _posterior(world, None)
+    height = 1.0
+    poses = np.array([[2.0, 2.0, 0.0], [5.5, 2.0, 1.2], [6.0, 1.0, 2.5]])
+    from slim_fg.view_planning import camera_poses
+
+    T = camera_poses(poses, height, np.full(3, 0.3))  # the head tilted down
+    exact = post.seen_mass_many(T)
+    assert np.all(exact > 0.0)
+    for k in range(3):
+        obs = Observation(T[k], (), search_world.region.region_test(T[k]))
+        assert exact[k] == pytest.approx(float(post.coverage(obs) @ post.weights), rel=1e-12)
+    obs = Observation(T[1], (), search_world.region.region_test(T[1]))
+    before = post.weights.copy()
+    post.add_view(obs)
+    removed = 1.0 - float(np.sum(before * np.exp(post.posterior.log_likelihood)))
+    assert removed == pytest.approx(exact[1], rel=1e-9)
+    # the same pose again sees only what the cut cells kept
+    again = post.seen_mass_many(T[1:2])[0]
+    assert again < 0.5 * exact[1]
+
+
 def test_particle_votes_match_the_footprint_distance_box_by_box(world):
     # The vectorised votes (all landmarks' particles x furniture boxes at once) against the
     # definition: each particle votes exp(-d^2 / 2 s^2) for a box, d its distance to the box's

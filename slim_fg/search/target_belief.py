@@ -364,6 +364,27 @@ class TargetPosterior:
         c[idx] = inside.reshape(idx.size, -1).mean(axis=1)
         return c
 
+    def seen_mass_many(self, T_world_camera: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(k,) the posterior mass the view from each of ``T_world_camera`` (k, 4, 4) would
+        remove under the paper's perfect detector: the weights times each cell's share inside E
+        (:meth:`coverage`'s sub-points), so that it equals ``coverage(view) @ weights``."""
+        T = np.asarray(T_world_camera, dtype=np.float64).reshape(-1, 4, 4)
+        out = np.zeros(T.shape[0])
+        w = self.weights
+        alive = np.flatnonzero((w > 0.0) & np.isfinite(self.posterior.log_likelihood))
+        if alive.size == 0 or T.shape[0] == 0:
+            return out
+        cameras = T[:, :3, 3]
+        d = np.linalg.norm(self.points[alive, None, :] - cameras[None], axis=-1)  # (a, k) [m]
+        alive = alive[np.any(d <= self._max_range + 0.3, axis=1)]
+        if alive.size == 0:
+            return out
+        sub = (self.points[alive, None, :] + self._cell_offsets[None]).reshape(-1, 3)
+        inside = self.world.region.contains_many(T, sub, self.class_name)  # (k, a K)
+        share = inside.reshape(T.shape[0], alive.size, -1).mean(axis=2)  # (k, a)
+        result: NDArray[np.float64] = share @ w[alive]
+        return result
+
     def add_view(self, observation: Observation) -> None:
         """Multiply in the view's likelihood (its E's coverage and its target detections)."""
         detections = np.array(

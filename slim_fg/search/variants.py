@@ -18,6 +18,8 @@ token                  what it switches (our default -> the paper / the old beha
 ``omega-paper``        omega_n = component weight, eq. 5 feasibility (no visible mass, no anchors)
 ``utility-paper``      U = omega + alpha / arctan(sigma d) (eq. 6 / 7) instead of gain per second
 ``no-anchors``         only the paper's candidates around the component means
+``no-rerank``          views ranked by the first pass's mass (one point per lattice cell) only,
+                       without re-scoring the best by the mass the update will really remove
 ``top-half``           the target's uniform prior and re-draws half on furniture tops, half on the
                        floor (the previous release) instead of 0.98 on tops (``top_share``)
 ``reinvigoration-paper``  the target re-draws 10 % of its particles a view, 80 % of them from
@@ -93,6 +95,7 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
         lambda a: replace(a, planner=replace(a.planner, utility=replace(a.planner.utility, form="paper")))
     ),
     "no-anchors": _planner(particle_anchors=0),
+    "no-rerank": _planner(rerank_candidates=0),
     "top-half": _agent(lambda a: replace(a, top_share=0.5)),
     "reinvigoration-paper": _filter_reinvigoration(resting_fraction=0.1, resting_uniform_share=0.2),
     "hybrid-localised": _agent(lambda a: replace(a, localised_std_m=0.0)),
@@ -129,6 +132,7 @@ ABLATIONS["paper"] = lambda cfg: _apply(
         "omega-paper",
         "utility-paper",
         "no-anchors",
+        "no-rerank",
         "hybrid-localised",
         "hybrid-centre",
         "bp-plain",

@@ -70,6 +70,9 @@ OMEGA_MODES: tuple[str, ...] = ("visible-mass", "component-weight")
 #: ``(T_world_camera (n, 4, 4), points (m, 3) [m], class name) -> bool (n, m)``: E of many poses
 #: at once (e.g. ``EffectiveRegion.contains_many``).
 RegionManyFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray[np.bool_]]
+#: The target mass a belief's update will really remove for each of many camera poses:
+#: ``T_world_camera (k, 4, 4) -> (k,)`` (e.g. the share of every lattice cell inside E).
+ExactMassFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 
 
 @dataclass(frozen=True)
@@ -114,6 +117,12 @@ class PlannerConfig:
         means, candidates stand on circles (1.0, 1.6, 2.2 m, 8 bearings) around this many
         particles drawn by weight, facing them (0: the paper's candidates only). A broad
         component's mean often floats where no pose sees much of its mass.
+    rerank_candidates : with ``'visible-mass'`` and an ``exact_mass`` function, the best
+        candidates are re-scored by the mass the belief's update will really remove, this many
+        at a time, until the best one has been re-scored (0: no re-scoring). The first pass
+        tests one point per lattice cell; a cell that E only cuts keeps the rest of its mass
+        after the view, so without this the planner keeps expecting it, and returns to a pose
+        whose view it has already taken.
     """
 
     view: ViewConfig = field(default_factory=ViewConfig)
@@ -125,6 +134,7 @@ class PlannerConfig:
     tilt_camera: bool = True
     min_visible_mass: float = 0.01
     particle_anchors: int = 16
+    rerank_candidates: int = 8
 
     def __post_init__(self) -> None:
         scales = tuple(float(s) for s in self.fallback_radius_scales)
@@ -136,6 +146,10 @@ class PlannerConfig:
         if not 0.0 <= float(self.min_visible_mass) <= 1.0:
             raise ValueError(
                 f"PlannerConfig.min_visible_mass must be in [0, 1], got {self.min_visible_mass!r}"
+            )
+        if int(self.rerank_candidates) != self.rerank_candidates or self.rerank_candidates < 0:
+            raise ValueError(
+                f"PlannerConfig.rerank_candidates must be an integer >= 0, got {self.rerank_candidates!r}"
             )
 
     @classmethod
@@ -295,6 +309,45 @@ def _check_xy(robot_xy: NDArray[np.float64]) -> NDArray[np.float64]:
     return xy
 
 
+def _rerank(
+    utilities: NDArray[np.float64],
+    mass: NDArray[np.float64],
+    idx: NDArray[np.intp],
+    T_all: NDArray[np.float64],
+    nav: NDArray[np.float64],
+    score: NDArray[np.float64],
+    visible: NDArray[np.bool_],
+    exact_mass: ExactMassFn,
+    method: Method,
+    cfg: PlannerConfig,
+) -> None:
+    """Re-score the best candidates by their exact mass, in place, until the best is exact.
+
+    ``utilities`` and ``mass`` are (n,) over all candidates, ``idx`` the feasible ones (the rows
+    of ``score`` / ``visible``). A re-scored candidate below ``cfg.min_visible_mass`` becomes
+    infeasible (utility -inf). Lazy: the first pass's ranking only chooses which to re-score.
+    """
+    exact = np.zeros(utilities.shape[0], dtype=bool)
+    row = np.full(utilities.shape[0], -1, dtype=np.intp)
+    row[idx] = np.arange(idx.size)
+    floor = max(cfg.min_visible_mass, 1e-12)
+    while True:  # rounds of re-scoring (a few: each re-scores rerank_candidates poses)
+        best = int(np.argmax(utilities))
+        if exact[best] or not np.isfinite(utilities[best]):
+            return
+        open_ = idx[~exact[idx] & np.isfinite(utilities[idx])]
+        pick = open_[np.argsort(-utilities[open_], kind="stable")[: cfg.rerank_candidates]]
+        m = np.asarray(exact_mass(T_all[pick]), dtype=np.float64).reshape(-1)
+        mass[pick] = m
+        exact[pick] = True
+        r = row[pick]
+        if method == "hybrid":
+            u = hybrid_search_utility(m, nav[pick], score, visible[r], cfg.utility)
+        else:
+            u = direct_search_utility(m, nav[pick], cfg.utility)
+        utilities[pick] = np.where(m >= floor, u, -np.inf)
+
+
 def select_next_view(
     target_gmm: LocationGMM,
     landmark_gmms: Mapping[str, LocationGMM],
@@ -312,6 +365,7 @@ def select_next_view(
     landmark_particles: Mapping[str, ParticleCloud] | None = None,
     region_many: RegionManyFn | None = None,
     extra_candidates: ViewCandidates | None = None,
+    exact_mass: ExactMassFn | None = None,
 ) -> ViewChoice:
     """Choose the next camera view pose for finding the target (one planning step).
 
@@ -338,6 +392,8 @@ def select_next_view(
         None stacks ``in_region`` per pose.
     extra_candidates : more candidates scored like the particle anchors' (``'visible-mass'``
         only; e.g. :func:`~slim_fg.view_planning.candidates.approach_view_candidates`).
+    exact_mass : the mass the belief's update will remove for many poses (``'visible-mass'``
+        only); the best candidates are re-scored with it (``config.rerank_candidates``).
 
     Returns
     -------
@@ -451,6 +507,10 @@ def select_next_view(
                 utilities[idx] = hybrid_search_utility(w, d, score, visible, cfg.utility)
             else:
                 utilities[idx] = direct_search_utility(w, d, cfg.utility)
+            if by_mass and exact_mass is not None and cfg.rerank_candidates > 0:
+                _rerank(utilities, mass, idx, T_all, nav, score, visible, exact_mass, method, cfg)
+                feasible &= np.isfinite(utilities)
+                idx = np.flatnonzero(feasible)
         t5 = time.perf_counter()
         for key, dt in zip(timings, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)):
             timings[key] += dt
