@@ -12,7 +12,7 @@ and ask :meth:`SearchAgent.next_view`.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -533,7 +533,9 @@ class SearchAgent:
             landmark_particles=landmark_clouds,
             region_many=self._region_many,
             extra_candidates=extra,
-            exact_mass=self._exact_mass(),
+            # the posterior's exact seen mass for the re-scoring (the scoring cloud drops points
+            # below 1e-7 of the largest mass and renormalises: the scales agree to that)
+            exact_mass=self.posterior.seen_mass_many if self.posterior is not None else None,
         )
         if self.config.lookahead and by_mass and self.method.utility == "direct":
             choice = lookahead_choice(
@@ -541,12 +543,6 @@ class SearchAgent:
                 float(self.config.filter.measurement.p_tp), self.planner_config.utility,
             )
         return choice
-
-    def _exact_mass(self) -> Callable[[NDArray[np.float64]], NDArray[np.float64]] | None:
-        """The posterior's exact seen mass per pose, for the planner's re-scoring (None with the
-        particle filter). The scoring cloud drops points below 1e-7 of the largest mass and
-        renormalises, so the two scales agree to that."""
-        return self.posterior.seen_mass_many if self.posterior is not None else None
 
     def _scoring_cloud(self) -> ParticleCloud:
         """The target belief the planner scores views on (see ``AgentConfig.lattice_scoring``)."""

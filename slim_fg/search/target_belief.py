@@ -171,7 +171,7 @@ class TargetPosterior:
             near = np.exp(-0.5 * self._footprint_d2(xy) / MEMBERSHIP_STD_M**2) * weights  # (F, N)
             votes[:, furniture] = np.add.reduceat(near, starts, axis=1).T
         total = votes.sum(axis=1, keepdims=True)
-        votes = np.where(total > 0, votes / np.where(total > 0, total, 1.0), votes)
+        np.divide(votes, total, out=votes, where=total > 0)
         out: dict[str, list[NDArray[np.float64]]] = {}
         for belief, row in zip(beliefs, votes):
             out.setdefault(belief.class_name, []).append(row)
@@ -348,18 +348,23 @@ class TargetPosterior:
             self.posterior.set_prior(self.prior(landmarks))
 
     # --- views -------------------------------------------------------------------------------
+    def _cells_near(self, cameras: NDArray[np.float64]) -> tuple[NDArray[np.intp], NDArray[np.float64]]:
+        """The points a view from any of ``cameras`` (k, 3) may cover (within range + 0.3 m, not yet
+        ruled out), and their cells' sub-points: ``(idx (a,), sub (a K, 3))``."""
+        d = np.linalg.norm(self.points[:, None, :] - cameras[None, :, :], axis=-1)  # (Q, k) [m]
+        near = np.any(d <= self._max_range + 0.3, axis=1) & np.isfinite(self.posterior.log_likelihood)
+        idx = np.flatnonzero(near)
+        sub = (self.points[idx, None, :] + self._cell_offsets[None]).reshape(-1, 3)
+        return idx, sub
+
     def coverage(self, observation: Observation) -> NDArray[np.float64]:
         """(Q,) share of each point's cell inside the view's E (sub-points per cell)."""
         c = np.zeros(self.index.size)
         if observation.in_region is None:
             return c
-        camera = observation.camera_pose[:3, 3]
-        near = np.linalg.norm(self.points - camera, axis=1) <= self._max_range + 0.3
-        near &= np.isfinite(self.posterior.log_likelihood)
-        idx = np.flatnonzero(near)
+        idx, sub = self._cells_near(observation.camera_pose[None, :3, 3])
         if idx.size == 0:
             return c
-        sub = (self.points[idx, None, :] + self._cell_offsets[None]).reshape(-1, 3)
         inside = np.asarray(observation.in_region(sub, self.class_name), dtype=bool)
         c[idx] = inside.reshape(idx.size, -1).mean(axis=1)
         return c
@@ -369,20 +374,14 @@ class TargetPosterior:
         remove under the paper's perfect detector: the weights times each cell's share inside E
         (:meth:`coverage`'s sub-points), so that it equals ``coverage(view) @ weights``."""
         T = np.asarray(T_world_camera, dtype=np.float64).reshape(-1, 4, 4)
-        out = np.zeros(T.shape[0])
-        w = self.weights
-        alive = np.flatnonzero((w > 0.0) & np.isfinite(self.posterior.log_likelihood))
-        if alive.size == 0 or T.shape[0] == 0:
-            return out
-        cameras = T[:, :3, 3]
-        d = np.linalg.norm(self.points[alive, None, :] - cameras[None], axis=-1)  # (a, k) [m]
-        alive = alive[np.any(d <= self._max_range + 0.3, axis=1)]
-        if alive.size == 0:
-            return out
-        sub = (self.points[alive, None, :] + self._cell_offsets[None]).reshape(-1, 3)
+        if T.shape[0] == 0:
+            return np.zeros(0)
+        idx, sub = self._cells_near(T[:, :3, 3])
+        if idx.size == 0:
+            return np.zeros(T.shape[0])
         inside = self.world.region.contains_many(T, sub, self.class_name)  # (k, a K)
-        share = inside.reshape(T.shape[0], alive.size, -1).mean(axis=2)  # (k, a)
-        result: NDArray[np.float64] = share @ w[alive]
+        share = inside.reshape(T.shape[0], idx.size, -1).mean(axis=2)  # (k, a)
+        result: NDArray[np.float64] = share @ self.weights[idx]
         return result
 
     def add_view(self, observation: Observation) -> None:

@@ -309,10 +309,24 @@ def _check_xy(robot_xy: NDArray[np.float64]) -> NDArray[np.float64]:
     return xy
 
 
+def _utilities(
+    method: Method,
+    mass: NDArray[np.float64],
+    nav: NDArray[np.float64],
+    score: NDArray[np.float64],
+    visible: NDArray[np.bool_],
+    cfg: PlannerConfig,
+) -> NDArray[np.float64]:
+    """U_HS or U_DS of candidates with target mass ``mass`` and path ``nav`` (both (n,)); ``score``
+    and ``visible`` (n rows) are U_HS's landmark terms."""
+    if method == "hybrid":
+        return hybrid_search_utility(mass, nav, score, visible, cfg.utility)
+    return direct_search_utility(mass, nav, cfg.utility)
+
+
 def _rerank(
     utilities: NDArray[np.float64],
     mass: NDArray[np.float64],
-    idx: NDArray[np.intp],
     T_all: NDArray[np.float64],
     nav: NDArray[np.float64],
     score: NDArray[np.float64],
@@ -323,28 +337,23 @@ def _rerank(
 ) -> None:
     """Re-score the best candidates by their exact mass, in place, until the best is exact.
 
-    ``utilities`` and ``mass`` are (n,) over all candidates, ``idx`` the feasible ones (the rows
-    of ``score`` / ``visible``). A re-scored candidate below ``cfg.min_visible_mass`` becomes
-    infeasible (utility -inf). Lazy: the first pass's ranking only chooses which to re-score.
+    ``utilities``, ``mass``, ``nav`` and the rows of ``visible`` are per candidate (utility -inf:
+    infeasible); ``score`` and ``visible`` are U_HS's landmark terms. A re-scored candidate below
+    ``cfg.min_visible_mass`` becomes infeasible. Lazy: the first pass's ranking only chooses which
+    to re-score, ``cfg.rerank_candidates`` at a time.
     """
     exact = np.zeros(utilities.shape[0], dtype=bool)
-    row = np.full(utilities.shape[0], -1, dtype=np.intp)
-    row[idx] = np.arange(idx.size)
     floor = max(cfg.min_visible_mass, 1e-12)
-    while True:  # rounds of re-scoring (a few: each re-scores rerank_candidates poses)
+    while True:  # rounds of re-scoring (a few)
         best = int(np.argmax(utilities))
         if exact[best] or not np.isfinite(utilities[best]):
             return
-        open_ = idx[~exact[idx] & np.isfinite(utilities[idx])]
+        open_ = np.flatnonzero(~exact & np.isfinite(utilities))
         pick = open_[np.argsort(-utilities[open_], kind="stable")[: cfg.rerank_candidates]]
         m = np.asarray(exact_mass(T_all[pick]), dtype=np.float64).reshape(-1)
         mass[pick] = m
         exact[pick] = True
-        r = row[pick]
-        if method == "hybrid":
-            u = hybrid_search_utility(m, nav[pick], score, visible[r], cfg.utility)
-        else:
-            u = direct_search_utility(m, nav[pick], cfg.utility)
+        u = _utilities(method, m, nav[pick], score, visible[pick], cfg)
         utilities[pick] = np.where(m >= floor, u, -np.inf)
 
 
@@ -502,13 +511,11 @@ def select_next_view(
         utilities = np.full(n, -np.inf)
         if idx.size:
             w = mass[idx] if by_mass else candidates.weight[idx]
-            d = nav[idx]
-            if method == "hybrid":
-                utilities[idx] = hybrid_search_utility(w, d, score, visible, cfg.utility)
-            else:
-                utilities[idx] = direct_search_utility(w, d, cfg.utility)
+            utilities[idx] = _utilities(method, w, nav[idx], score, visible, cfg)
             if by_mass and exact_mass is not None and cfg.rerank_candidates > 0:
-                _rerank(utilities, mass, idx, T_all, nav, score, visible, exact_mass, method, cfg)
+                visible_all = np.zeros((n, visible.shape[1]), dtype=visible.dtype)  # per candidate
+                visible_all[idx] = visible
+                _rerank(utilities, mass, T_all, nav, score, visible_all, exact_mass, method, cfg)
                 feasible &= np.isfinite(utilities)
                 idx = np.flatnonzero(feasible)
         t5 = time.perf_counter()
