@@ -205,3 +205,41 @@ def test_nan_clearance_is_infeasible() -> None:
     result = optimize_view_poses(cands, lambda xy: np.full(len(xy), np.nan), SENSOR, CFG)
     assert not np.any(result.feasible)
     assert np.all(result.clearance_m == -np.inf)
+
+
+def test_pairwise_region_gives_the_per_candidate_answer() -> None:
+    """``in_region_pairs`` (one call for all candidates) decides as ``in_region`` pose by pose."""
+    gmm = LocationGMM(
+        means=[[0.0, 0.0, 0.75], [3.0, 1.0, 0.9]],
+        covariances=[0.01 * np.eye(3)] * 2,
+        weights=[0.6, 0.4],
+    )
+    cands = generate_view_candidates(gmm, ViewConfig(n_candidates=6))
+    free = lambda xy: np.full(len(xy), 5.0)  # noqa: E731
+    # E: the frustum, and nothing north of y = 0.5 (stands for an occluder)
+    region = lambda T, pts: SENSOR.contains(T, pts) & (T[1, 3] < 0.5)  # noqa: E731
+    calls: list[int] = []
+
+    def pairs(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        calls.append(len(T))
+        return np.array([bool(region(T[k], pts[k : k + 1])[0]) for k in range(len(T))])
+
+    one_by_one = optimize_view_poses(cands, free, SENSOR, CFG, in_region=region)
+    batched = optimize_view_poses(cands, free, SENSOR, CFG, in_region=region, in_region_pairs=pairs)
+    np.testing.assert_array_equal(batched.feasible, one_by_one.feasible)
+    np.testing.assert_array_equal(batched.candidates.poses_xyyaw, one_by_one.candidates.poses_xyyaw)
+    assert 0 < one_by_one.feasible.sum() < len(cands)  # both answers occur
+    assert calls == [len(cands)]  # one call for every candidate with clearance
+
+
+def test_clearance_hinge_off_probes_the_pose_only() -> None:
+    """With clearance above the margin the residual and Jacobian are 0 and no gradient is probed."""
+    probed: list[int] = []
+
+    def sdf(xy: np.ndarray) -> np.ndarray:
+        probed.append(len(xy))
+        return np.full(len(xy), 1.0)
+
+    r, J = clearance_residual(np.array([0.3, -0.2, 1.0]), sdf, CFG)
+    assert r.tolist() == [0.0] and J.tolist() == [[0.0, 0.0, 0.0]]
+    assert probed == [1]

@@ -227,9 +227,15 @@ class NavigationGrid:
         pts = _as_xy(xy)
         coords = ((pts - self.origin_m) / self.resolution_m - 0.5).T  # (2, n) cell coordinates
         values = map_coordinates(grid, coords, order=1, mode="nearest")
-        upper = self.origin_m + np.array(self.shape) * self.resolution_m
-        outside = np.maximum(np.maximum(self.origin_m - pts, pts - upper), 0.0)
-        return np.asarray(values - np.linalg.norm(outside, axis=1))
+        outside = np.maximum(np.maximum(self.origin_m - pts, pts - self._upper_m), 0.0)
+        # |outside| as np.linalg.norm(outside, axis=1) computes it, without its overhead (this
+        # runs inside the pose optimiser's callbacks)
+        return np.asarray(values - np.sqrt(np.add.reduce(outside * outside, axis=1)))
+
+    @cached_property
+    def _upper_m(self) -> NDArray[np.float64]:
+        """(2,) upper corner of the grid's bounds [m]."""
+        return np.asarray(self.origin_m + np.array(self.shape) * self.resolution_m)
 
     def obstacle_distance_m(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
         """(n,) signed distance [m] of points (n, 2) to the raw obstacles (bilinear)."""

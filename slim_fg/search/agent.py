@@ -436,6 +436,11 @@ class SearchAgent:
     ) -> NDArray[np.bool_]:
         return self.world.region.contains_many(T, points, self.class_of.get(name, name))
 
+    def _region_pairs(
+        self, T: NDArray[np.float64], points: NDArray[np.float64], name: str
+    ) -> NDArray[np.bool_]:
+        return self.world.region.contains_pairs(T, points, self.class_of.get(name, name))
+
     def coverage_view(
         self, robot_xy: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], NDArray[np.float64], float] | None:
@@ -532,6 +537,7 @@ class SearchAgent:
             target_particles=scoring,
             landmark_particles=landmark_clouds,
             region_many=self._region_many,
+            region_pairs=self._region_pairs,
             extra_candidates=extra,
             # the posterior's exact seen mass for the re-scoring (the scoring cloud drops points
             # below 1e-7 of the largest mass and renormalises: the scales agree to that)

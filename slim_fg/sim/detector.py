@@ -324,9 +324,9 @@ class EffectiveRegion:
 
     # --- batched forms ------------------------------------------------------------------------
     #: Pose x point pairs handled per chunk by :meth:`contains_many` / :meth:`contains_pairs`
-    #: (temporaries of roughly 100 bytes per pair, about 6 MB; larger chunks gain nothing, as
-    #: the work is elementwise numpy and 2^16 pairs stay closer to the caches).
-    max_pairs_per_chunk: int = 2**16
+    #: (temporaries of roughly 100 bytes per pair, about 12 MB; on a planning step's calls
+    #: 2^17 was 1.25x faster than 2^16 and 2^18 no faster than 2^17).
+    max_pairs_per_chunk: int = 2**17
     #: Relative slack of the range and frustum prefilter of :meth:`contains_many` (rounding is
     #: ~1e-15 relative); the exact tests follow on the survivors.
     _SLACK = 1e-9
@@ -393,20 +393,32 @@ class EffectiveRegion:
         for p0 in range(0, columns.size, chunk_points):  # chunks, not points
             cols = columns[p0 : p0 + chunk_points]
             sub = pts[cols]
+            sx, sy, sz = (np.ascontiguousarray(sub[:, i]) for i in range(3))
             for k0 in range(0, n, chunk_poses):  # chunks, not poses
                 o, R = origins[k0 : k0 + chunk_poses], rotations[k0 : k0 + chunk_poses]
                 # Horizontal range first (two coordinates, a lower bound of the 3-D distance):
                 # a pose's range disc holds a few per cent of a home's points, so the 3-D
                 # range and frustum tests below run on those pairs only.
-                dx = sub[None, :, 0] - o[:, None, 0]  # (k, mc) [m]
-                dy = sub[None, :, 1] - o[:, None, 1]
-                pose, col = np.nonzero(dx * dx + dy * dy <= hi2)
-                delta = sub[col] - o[pose]  # (s, 3) [m]
-                cam = np.einsum("sj,sjc->sc", delta, R[pose])  # camera frame, (s, 3) [m]
-                squared = np.einsum("sj,sj->s", delta, delta)
+                dx = sx[None, :] - o[:, 0, None]  # (k, mc) [m]
+                dy = sy[None, :] - o[:, 1, None]
+                h2 = dx * dx
+                h2 += dy * dy
+                flat = np.flatnonzero(h2 <= hi2)  # pose-major: per-pose values by np.repeat
+                counts = np.bincount(flat // sx.size, minlength=o.shape[0])
+                pose = np.repeat(np.arange(o.shape[0]), counts)
+                col = flat - pose * sx.size
+                ex, ey = dx.ravel()[flat], dy.ravel()[flat]  # (s,) [m]
+                ez = sz[col] - np.repeat(o[:, 2], counts)
+                squared = h2.ravel()[flat] + ez * ez
                 near = (squared >= lo2) & (squared <= hi2)
-                near &= np.abs(cam[:, 1]) <= cam[:, 0] * tan_h + tol
-                near &= np.abs(cam[:, 2]) <= cam[:, 0] * tan_v + tol
+                cam = [  # camera-frame coordinates (s,) [m], column by column of R
+                    ex * np.repeat(R[:, 0, j], counts)
+                    + ey * np.repeat(R[:, 1, j], counts)
+                    + ez * np.repeat(R[:, 2, j], counts)
+                    for j in range(3)
+                ]
+                near &= np.abs(cam[1]) <= cam[0] * tan_h + tol
+                near &= np.abs(cam[2]) <= cam[0] * tan_v + tol
                 pose, col = pose[near] + k0, col[near]
                 delta = sub[col] - origins[pose]
                 seen = self._pairs_in_region(origins, rotations, pose, delta, canonical, size_class)

@@ -37,6 +37,7 @@ from slim_fg.view_planning.pose_optimization import (
     ClearanceFn,
     PoseOptimizationConfig,
     PoseOptimizationResult,
+    PosePairsRegionFn,
     optimize_view_poses,
 )
 from slim_fg.view_planning.utility import (
@@ -53,6 +54,7 @@ __all__ = [
     "ParticleCloud",
     "PlannerConfig",
     "RegionManyFn",
+    "RegionPairsFn",
     "ViewChoice",
     "landmark_visibility",
     "select_next_view",
@@ -70,6 +72,9 @@ OMEGA_MODES: tuple[str, ...] = ("visible-mass", "component-weight")
 #: ``(T_world_camera (n, 4, 4), points (m, 3) [m], class name) -> bool (n, m)``: E of many poses
 #: at once (e.g. ``EffectiveRegion.contains_many``).
 RegionManyFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray[np.bool_]]
+#: ``(T_world_camera (n, 4, 4), points (n, 3), class name) -> bool (n,)``: E pair by pair, point
+#: i against pose i (e.g. ``EffectiveRegion.contains_pairs``).
+RegionPairsFn = Callable[[NDArray[np.float64], NDArray[np.float64], str], NDArray[np.bool_]]
 #: The target mass a belief's update will really remove for each of many camera poses:
 #: ``T_world_camera (k, 4, 4) -> (k,)`` (e.g. the share of every lattice cell inside E).
 ExactMassFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -302,6 +307,15 @@ def _landmark_mass_terms(
     return np.ones(len(names)), values
 
 
+def _for_class(pairs: RegionPairsFn, class_name: str) -> PosePairsRegionFn:
+    """``pairs`` with its class fixed: ``(T (n, 4, 4), points (n, 3)) -> (n,)``."""
+
+    def bound(T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.bool_]:
+        return pairs(T, points, class_name)
+
+    return bound
+
+
 def _check_xy(robot_xy: NDArray[np.float64]) -> NDArray[np.float64]:
     xy = np.asarray(robot_xy, dtype=np.float64).reshape(-1)
     if xy.shape != (2,) or not np.all(np.isfinite(xy)):
@@ -373,6 +387,7 @@ def select_next_view(
     target_particles: ParticleCloud | None = None,
     landmark_particles: Mapping[str, ParticleCloud] | None = None,
     region_many: RegionManyFn | None = None,
+    region_pairs: RegionPairsFn | None = None,
     extra_candidates: ViewCandidates | None = None,
     exact_mass: ExactMassFn | None = None,
 ) -> ViewChoice:
@@ -399,6 +414,8 @@ def select_next_view(
         names must be keys of ``cooccurrence``).
     region_many : E of many poses at once ``(T (n, 4, 4), points (m, 3), class) -> (n, m)``;
         None stacks ``in_region`` per pose.
+    region_pairs : E pair by pair ``(T (n, 4, 4), points (n, 3), class) -> (n,)``, equal to
+        ``in_region`` per pose; the optimiser's "sees its mean" test then takes one call.
     extra_candidates : more candidates scored like the particle anchors' (``'visible-mass'``
         only; e.g. :func:`~slim_fg.view_planning.candidates.approach_view_candidates`).
     exact_mass : the mass the belief's update will remove for many poses (``'visible-mass'``
@@ -432,6 +449,8 @@ def select_next_view(
     def target_region(T: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.bool_]:
         return region(T, points, target_class)
 
+    target_pairs = _for_class(region_pairs, target_class) if region_pairs is not None else None
+
     timings = dict.fromkeys(
         ("candidates", "optimization", "navigation", "landmarks", "utility"), 0.0
     )
@@ -442,7 +461,8 @@ def select_next_view(
         initial = generate_view_candidates(target_gmm, view_cfg, rng=rng)
         t1 = time.perf_counter()
         opt = optimize_view_poses(
-            initial, clearance, cfg.sensor, cfg.optimization, in_region=target_region
+            initial, clearance, cfg.sensor, cfg.optimization, in_region=target_region,
+            in_region_pairs=target_pairs,
         )
         candidates = opt.candidates
         clear = opt.clearance_m

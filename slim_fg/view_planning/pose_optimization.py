@@ -61,6 +61,7 @@ __all__ = [
     "ClearanceFn",
     "PoseOptimizationConfig",
     "PoseOptimizationResult",
+    "PosePairsRegionFn",
     "PoseRegionFn",
     "clearance_residual",
     "optimize_view_poses",
@@ -71,6 +72,9 @@ __all__ = [
 ClearanceFn = Callable[[NDArray[np.float64]], NDArray[np.float64]]
 #: ``(T_world_camera (4, 4), points (n, 3) [m]) -> bool (n,)``: the target's effective region E.
 PoseRegionFn = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.bool_]]
+#: ``(T_world_camera (n, 4, 4), points (n, 3) [m]) -> bool (n,)``: E tested pair by pair, point i
+#: against pose i (e.g. ``EffectiveRegion.contains_pairs`` for the target's class).
+PosePairsRegionFn = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.bool_]]
 
 #: Below this horizontal distance [m] the bearing of the target is undefined; residual and
 #: Jacobian are set to 0 there (the range hinge then pushes the camera away).
@@ -226,29 +230,15 @@ def view_residual(
     return r, J
 
 
-def _clearance_and_gradient(
-    clearance: ClearanceFn, xy: NDArray[np.float64], step_m: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Clearance (n,) [m] and its central-difference gradient (n, 2) at ``xy`` (n, 2), one call."""
-    n = xy.shape[0]
-    offsets = np.array([[0.0, 0.0], [step_m, 0.0], [-step_m, 0.0], [0.0, step_m], [0.0, -step_m]])
-    probes = (xy[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
-    values = np.asarray(clearance(probes), dtype=np.float64).reshape(n, 5)
-    values = np.where(np.isnan(values), -np.inf, values)
-    with np.errstate(invalid="ignore"):
-        grad = np.stack([(values[:, 1] - values[:, 2]), (values[:, 3] - values[:, 4])], axis=1) / (
-            2.0 * step_m
-        )
-    grad = np.where(np.isfinite(grad), grad, 0.0)
-    return values[:, 0], grad
-
-
 def clearance_residual(
     pose_xyyaw: NDArray[np.float64],
     clearance: ClearanceFn,
     config: PoseOptimizationConfig,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Clearance hinge ``max(0, margin - c(t))`` of one planar pose and its Jacobian.
+
+    The gradient of c is a central difference with step ``config.sdf_step_m``, probed only
+    where the hinge is active (this runs inside gtsam's Python callbacks).
 
     Parameters
     ----------
@@ -261,16 +251,25 @@ def clearance_residual(
     r : (1,) hinge value [m] (a large finite value where the world returns NaN or -inf).
     J : (1, 3) dr/dxi for the Pose2 body-frame tangent.
     """
-    xy = np.asarray(pose_xyyaw[:2], dtype=np.float64)[None, :]
-    value, grad = _clearance_and_gradient(clearance, xy, config.sdf_step_m)
-    c = float(value[0])
+    x, y = float(pose_xyyaw[0]), float(pose_xyyaw[1])
     r = np.zeros(1)
     J = np.zeros((1, 3))
-    if c < config.clearance_margin_m:
-        r[0] = config.clearance_margin_m - c if np.isfinite(c) else 1e3
-        yaw = float(pose_xyyaw[2])
-        R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
-        J[0, :2] = -grad[0] @ R  # dt/dxi = [R, 0]
+    c = float(np.asarray(clearance(np.array([[x, y]])), dtype=np.float64).reshape(-1)[0])
+    if np.isnan(c):
+        c = -np.inf
+    if c >= config.clearance_margin_m:
+        return r, J
+    step = config.sdf_step_m
+    probes = np.array([[x + step, y], [x - step, y], [x, y + step], [x, y - step]])
+    v = np.asarray(clearance(probes), dtype=np.float64).reshape(4)
+    v = np.where(np.isnan(v), -np.inf, v)
+    with np.errstate(invalid="ignore"):
+        grad = np.array([v[0] - v[1], v[2] - v[3]]) / (2.0 * step)
+    grad = np.where(np.isfinite(grad), grad, 0.0)
+    r[0] = config.clearance_margin_m - c if np.isfinite(c) else 1e3
+    yaw = float(pose_xyyaw[2])
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    J[0, :2] = -grad @ R  # dt/dxi = [R, 0]
     return r, J
 
 
@@ -312,6 +311,7 @@ def optimize_view_poses(
     config: PoseOptimizationConfig | None = None,
     *,
     in_region: PoseRegionFn | None = None,
+    in_region_pairs: PosePairsRegionFn | None = None,
 ) -> PoseOptimizationResult:
     """Optimise every candidate with its own small gtsam factor graph and check feasibility.
 
@@ -323,6 +323,9 @@ def optimize_view_poses(
     config : noise models, margins, solver settings.
     in_region : the target's effective region E, ``(T_world_camera, points (n, 3)) -> bool (n,)``;
         defaults to ``sensor.contains`` (frustum and range, no occlusion).
+    in_region_pairs : the same E for all candidates in one call (pose i, mean i), equal to
+        ``in_region`` pose by pose; used instead of ``in_region`` when given (one call, not one
+        per candidate).
 
     Returns
     -------
@@ -406,12 +409,19 @@ def optimize_view_poses(
     delta = candidates.targets[:, :2] - optimised[:, :2]
     bearing = np.arctan2(delta[:, 1], delta[:, 0]) - optimised[:, 2]
     bearing_error = np.abs((bearing + np.pi) % (2.0 * np.pi) - np.pi)
-    region = in_region if in_region is not None else sensor.contains
     T = camera_poses(optimised, height) if n else np.zeros((0, 4, 4))
     in_view = np.zeros(n, dtype=bool)
     ok_clear = clear > cfg.min_clearance_m
-    for k in np.flatnonzero(ok_clear):
-        in_view[k] = bool(np.asarray(region(T[k], candidates.targets[k][None, :])).reshape(-1)[0])
+    tested = np.flatnonzero(ok_clear)
+    if in_region_pairs is not None:
+        if tested.size:
+            in_view[tested] = np.asarray(
+                in_region_pairs(T[tested], candidates.targets[tested]), dtype=bool
+            ).reshape(-1)
+    else:
+        region = in_region if in_region is not None else sensor.contains
+        for k in tested:  # one call per candidate
+            in_view[k] = bool(np.asarray(region(T[k], candidates.targets[k][None, :])).reshape(-1)[0])
     return PoseOptimizationResult(
         candidates=out,
         initial_poses_xyyaw=initial,
