@@ -226,3 +226,39 @@ def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
     assert 0.002 < bedroom < 0.1  # the living room's furniture outweighs the bed and desk
     assert clamped.belief("laptop", "living room")[Relation.IN] > 0.9
     assert sum(clamped.belief("laptop", r)[Relation.IN] for r in rooms) <= 1.0 + 1e-9
+
+
+def test_random_start_is_the_trials_and_reachable_and_the_default_is_the_scenes(world):
+    """``start='random'``: every method of a trial (seed) starts at the same free, reachable
+    pose, another seed elsewhere; the default keeps the scene file's start (recorded)."""
+    from slim_fg.search.episode import random_start_pose, trial_start_pose
+
+    scene, search_world = world
+    random = EpisodeConfig(start="random")
+    logs = {
+        (method, seed): run_search(
+            scene, search_world, "cup", method, MARGINALS if method != "uds" else None,
+            seed=seed, placement=0, config=random, oracle=True,
+        )
+        for method in ("uds", "ihs-unknown")
+        for seed in (3, 4)
+    }
+    starts = {key: tuple(log.start_pose) for key, log in logs.items()}
+    assert starts[("uds", 3)] == starts[("ihs-unknown", 3)] == trial_start_pose(scene, search_world, 3)
+    assert starts[("uds", 3)] != starts[("uds", 4)]
+    for key, log in logs.items():
+        assert log.trajectory[0] == list(starts[key])
+        assert log.oracle_path_length_m is not None and np.isfinite(log.oracle_path_length_m)
+    grid = search_world.navigation
+    field_ = grid.distances_from(np.asarray(scene.start_pose[:2]))
+    rng = np.random.default_rng(0)
+    poses = np.array([random_start_pose(scene, search_world, rng) for _ in range(200)])
+    assert grid.is_free(poses[:, :2]).all()
+    assert np.isfinite(field_.at(poses[:, :2])).all()
+    assert np.all((poses[:, 2] >= -np.pi) & (poses[:, 2] < np.pi))
+    # spread over the home, not clustered: both rooms of the two-room home get starts
+    assert len(set(scene.room_at(np.column_stack([poses[:, :2], np.zeros(200)])))) >= 2
+    default = run_search(scene, search_world, "cup", "uds", None, seed=3, placement=0)
+    assert tuple(default.start_pose) == scene.start_pose
+    with pytest.raises(ValueError, match="EpisodeConfig.start"):
+        EpisodeConfig(start="anywhere")

@@ -65,3 +65,8 @@ def test_the_harness_passes_a_non_default_variant_only():
     timed_episode(fake, spec)
     timed_episode(fake, EpisodeSpec("s.yaml", "s", "cup", "uds", 1, 7, 0, variant="noisy"))
     assert seen == [{}, {"variant": "noisy"}]
+
+
+def test_start_random_token():
+    assert episode_config("start-random").start == "random"
+    assert EpisodeConfig().start == "scene" and episode_config("paper").start == "scene"

@@ -31,3 +31,26 @@ def test_coffee_machine_reference_agrees_with_the_oracle(apartment) -> None:
     assert ref.path_m[second] > ref.oracle_m[second]  # the second pays for the first
     assert ref.spl[first] == pytest.approx(1.0, abs=0.05)
     assert ref.mean_spl == pytest.approx(np.mean(ref.spl)) and 0.5 < ref.mean_spl < 1.0
+
+
+def test_reference_from_another_start_uses_that_start(apartment) -> None:
+    """``start_xy``: the oracle paths are measured from there (the scene's own start gives the
+    default answer; a start beside a placement's detecting cells gives oracle 0 there)."""
+    from dataclasses import replace
+
+    from slim_fg.benchmark.spl_reference import detecting_cells
+
+    scene, world = apartment
+    target = resolve_target(scene, "coffee machine")
+    cells = [detecting_cells(scene, world, target.id, k) for k in range(len(target.placements))]
+    same = placement_reference(
+        scene, world, "coffee machine", start_xy=np.asarray(scene.start_pose[:2]), cells=cells
+    )
+    assert same == placement_reference(scene, world, "coffee machine")
+    grid = world.navigation
+    free_xy = grid.cell_center(np.argwhere(grid.free))
+    beside = free_xy[np.flatnonzero(cells[1])[0]]
+    moved = placement_reference(scene, world, "coffee machine", start_xy=beside, cells=cells)
+    assert moved.oracle_m[1] == pytest.approx(0.0, abs=0.06) and moved.spl[1] == pytest.approx(1.0)
+    want = placement_reference(replace(scene, start_pose=(*beside, 0.0)), world, "coffee machine")
+    assert moved.oracle_m == pytest.approx(want.oracle_m) and moved.spl == pytest.approx(want.spl)

@@ -4,6 +4,11 @@ An upper reference for the benchmark's SPL: a searcher told the set of a target'
 (every one equally likely) visits them in the best order along the shortest paths.
 
     python tools/spl_reference.py [--scene maps/apartment.yaml] [--targets cup laptop "coffee machine"]
+        [--start-random [--seed 0] [--trials 30]]
+
+With ``--start-random`` the reference of the benchmark's ``--variant start-random`` trials: per
+trial ``k`` of ``--seed``, the oracle starts where that trial's robot starts and the target stands
+at placement ``k mod n``; printed is the mean SPL over the trials.
 """
 
 from __future__ import annotations
@@ -12,18 +17,40 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from slim_fg.benchmark.spl_reference import placement_reference
-from slim_fg.search.episode import load_world
+from slim_fg.benchmark.config import episode_seed, scene_label
+from slim_fg.benchmark.plan import scene_placements
+from slim_fg.benchmark.spl_reference import detecting_cells, placement_reference
+from slim_fg.search.episode import load_world, resolve_target, trial_start_pose
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="maps/apartment.yaml")
     parser.add_argument("--targets", nargs="+", default=["cup", "laptop", "coffee machine"])
+    parser.add_argument("--start-random", action="store_true", help="the start-random trials' reference")
+    parser.add_argument("--seed", type=int, default=0, help="the sweep's --seed (with --start-random)")
+    parser.add_argument("--trials", type=int, default=30, help="trials per target (with --start-random)")
     args = parser.parse_args(argv)
     scene, world = load_world(args.scene)
+    if args.start_random:
+        label = scene_label(args.scene)
+        print(f"{'target':16} {'placements':>10} {'trials':>6} {'expected SPL':>12}  (random starts, seed {args.seed})")
+        for target in args.targets:
+            obj = resolve_target(scene, target)
+            cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
+            own = scene_placements(args.scene, target)  # the placements trials cycle through
+            spl = []
+            for trial in range(args.trials):  # the benchmark's seeds and placements
+                seed = episode_seed(args.seed, label, target, trial)
+                start = np.asarray(trial_start_pose(scene, world, seed)[:2])
+                ref = placement_reference(scene, world, target, start_xy=start, cells=cells)
+                spl.append(ref.spl[own[trial % len(own)]])
+            print(f"{obj.class_name:16} {len(cells):>10} {args.trials:>6} {float(np.mean(spl)):>12.3f}")
+        return 0
     print(f"{'target':16} {'placements':>10} {'oracle [m]':>22} {'best order':>10} "
           f"{'path to each [m]':>22} {'expected SPL':>12}")
     for target in args.targets:

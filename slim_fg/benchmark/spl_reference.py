@@ -63,14 +63,26 @@ def detecting_cells(scene: Scene, world: SearchWorld, target_id: str, placement:
     return result
 
 
-def placement_reference(scene: Scene, world: SearchWorld, target: str) -> PlacementReference:
-    """The placement-set oracle's expected SPL for one target (see the module docstring)."""
+def placement_reference(
+    scene: Scene,
+    world: SearchWorld,
+    target: str,
+    *,
+    start_xy: NDArray[np.float64] | None = None,
+    cells: list[NDArray[np.bool_]] | None = None,
+) -> PlacementReference:
+    """The placement-set oracle's expected SPL for one target (see the module docstring).
+
+    ``start_xy`` (2,) [m]: start there instead of at the scene's start pose (random-start
+    trials); ``cells``: :func:`detecting_cells` of every placement, when already computed.
+    """
     obj = resolve_target(scene, target)
     grid = world.navigation
     free_xy = grid.cell_center(np.argwhere(grid.free))
-    start = np.asarray(scene.start_pose[:2], dtype=np.float64)
+    start = np.asarray(scene.start_pose[:2] if start_xy is None else start_xy, dtype=np.float64)
     from_start = grid.distances_from(start).at(free_xy)
-    cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
+    if cells is None:
+        cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
     oracle = [float(np.min(from_start[c])) if c.any() else float("inf") for c in cells]
     start_cell = int(np.argmin(np.linalg.norm(free_xy - start, axis=1)))
     distances: dict[int, NDArray[np.float64]] = {}  # stop cell -> path lengths to every free cell

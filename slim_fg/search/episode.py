@@ -62,6 +62,10 @@ DEFAULT_MAX_TIME_S = 300.0
 KNOWN_PRIOR_VARIANCE_M2 = 2.0
 
 
+#: Where a trial's robot starts (:attr:`EpisodeConfig.start`).
+START_MODES: tuple[str, ...] = ("scene", "random")
+
+
 @dataclass(frozen=True)
 class EpisodeConfig:
     """Settings of one episode.
@@ -86,6 +90,11 @@ class EpisodeConfig:
     relations : where the target's relations come from (:mod:`slim_fg.search.relation_modes`):
         ``'kb'`` (the knowledge base), ``'oracle'`` (the scene's truth), ``'misleading'`` (a
         wrong truth) or ``'uniform'`` (none).
+    start : where the robot starts: ``'scene'`` (default, the paper: the scene file's start
+        pose in every trial) or ``'random'`` (per trial a pose drawn by
+        :func:`random_start_pose` from the episode's seed, so every method of a trial starts
+        at the same pose; beyond the paper: with one placement per target the paper's fixed
+        start makes an uninformed searcher repeat one trajectory in every trial).
     world : map resolutions.
     agent : the agent's settings.
     """
@@ -98,6 +107,7 @@ class EpisodeConfig:
     record_beliefs: bool = False
     relation_model: str = "placement"
     relations: str = "kb"
+    start: str = "scene"
     world: WorldConfig = field(default_factory=WorldConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
 
@@ -122,6 +132,8 @@ class EpisodeConfig:
             raise ValueError(
                 f"EpisodeConfig.relations must be one of {', '.join(RELATION_MODES)}, got {self.relations!r}"
             )
+        if self.start not in START_MODES:
+            raise ValueError(f"EpisodeConfig.start must be one of {', '.join(START_MODES)}, got {self.start!r}")
 
 
 @dataclass(frozen=True)
@@ -179,6 +191,7 @@ class EpisodeLog:
     unobservable_mass: list[float] = field(default_factory=list)
     sensor_profile: str = "paper"
     relations: str = "kb"
+    start_pose: list[float] = field(default_factory=list)
     wall_time_s: float = 0.0
     snapshots: list[BeliefSnapshot] = field(default_factory=list, repr=False)
 
@@ -297,6 +310,25 @@ class SearchTrial:
     start_pose: NDArray[np.float64]
 
 
+def random_start_pose(scene: Scene, world: SearchWorld, rng: np.random.Generator) -> tuple[float, float, float]:
+    """A start pose drawn uniformly over the free navigation cells reachable from the scene's
+    start (the cell's centre [m]), the yaw uniform in [-pi, pi) [rad]."""
+    field_ = world.navigation.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    cells = np.argwhere(np.isfinite(field_.cell_distance_m))  # row-major: a fixed order
+    cell = cells[int(rng.integers(cells.shape[0]))]
+    xy = world.navigation.cell_center(cell[None, :])[0]
+    return float(xy[0]), float(xy[1]), float(rng.uniform(-np.pi, np.pi))
+
+
+def trial_start_pose(scene: Scene, world: SearchWorld, seed: int) -> tuple[float, float, float]:
+    """The random start of the trial with this seed: :func:`random_start_pose` with the seed's
+    fourth stream (the first three are the priors', the agent's and the detector's, so that
+    the rest of a trial draws what it draws from the scene's start)."""
+    rng = make_rng(seed)
+    rng.spawn(3)
+    return random_start_pose(scene, world, rng.spawn(1)[0])
+
+
 def prepare_search(
     scene: Scene,
     world: SearchWorld,
@@ -326,6 +358,8 @@ def prepare_search(
     target_obj = trial_scene.object(target_obj.id)
     rng = make_rng(seed)
     rng_prior, rng_agent, rng_sensor = rng.spawn(3)
+    if cfg.start == "random":
+        trial_scene = replace(trial_scene, start_pose=trial_start_pose(trial_scene, world, seed))
     detector = Detector(trial_scene, world.geometry)
     priors = noisy_priors(trial_scene, cfg.known_prior_variance_m2, rng=rng_prior)
     if cfg.relations != "kb" and isinstance(marginals, InstanceMarginals):
@@ -523,6 +557,7 @@ def run_search(
         unobservable_mass=[float(u) for u in unobservable],
         sensor_profile=profile.name,
         relations=cfg.relations,
+        start_pose=[float(v) for v in trial_scene.start_pose],
         wall_time_s=float(time.perf_counter() - t_wall),
         snapshots=snapshots,
     )
@@ -584,6 +619,7 @@ def run_episode(
 
 
 __all__ = [
+    "START_MODES",
     "BeliefSnapshot",
     "EpisodeConfig",
     "EpisodeLog",
@@ -597,8 +633,10 @@ __all__ = [
     "oracle_path_length",
     "plan_move",
     "prepare_search",
+    "random_start_pose",
     "resolve_target",
     "run_episode",
     "run_search",
     "sensor_profile",
+    "trial_start_pose",
 ]

@@ -41,7 +41,9 @@ token                  what it switches (our default -> the paper / the old beha
 ``relations-MODE``     the target's relations from ``kb`` (default), ``oracle`` (the scene's
                        truth), ``misleading`` (a wrong truth) or ``uniform`` (none); what
                        ``--relations MODE`` adds
-``paper``              all of the above but ``noisy``: the paper's algorithm as printed, with the
+``start-random``       every trial starts at a pose drawn from its seed (the same for every
+                       method) instead of the scene's start pose (beyond the paper)
+``paper``              all of the above but ``noisy`` and ``start-random``: the paper's algorithm as printed, with the
                        paper's detector
 =====================  ========================================================================
 """
@@ -112,6 +114,7 @@ ABLATIONS: dict[str, Callable[[EpisodeConfig], EpisodeConfig]] = {
     ),
     "no-approach": _agent(lambda a: replace(a, approach_candidates=False)),
     "lookahead": _agent(lambda a: replace(a, lookahead=True)),
+    "start-random": lambda cfg: replace(cfg, start="random"),
 }
 # --relations MODE (slim_fg.search.relation_modes) as variant tokens, so that a sweep's records,
 # tables and configuration hash name the mode like every other switch.
