@@ -260,5 +260,5 @@ def test_random_start_is_the_trials_and_reachable_and_the_default_is_the_scenes(
     assert len(set(scene.room_at(np.column_stack([poses[:, :2], np.zeros(200)])))) >= 2
     default = run_search(scene, search_world, "cup", "uds", None, seed=3, placement=0)
     assert tuple(default.start_pose) == scene.start_pose
-    with pytest.raises(ValueError, match="EpisodeConfig.start"):
+    with pytest.raises(ValueError, match=r"EpisodeConfig\.start"):
         EpisodeConfig(start="anywhere")

@@ -5,14 +5,17 @@ Usage::
     python tools/probe_search_constants.py look-time [--values 10 3 1] [--modes oracle kb]
     python tools/probe_search_constants.py uniform-share [--values 0.3 0.6] [--trials 5]
         [--scene maps/virtualhome/TestScene1.yaml maps/virtualhome/TestScene2.yaml]
+        [--targets cup ...] [--seed 0] [--variant start-random]
 
 * ``look-time``: the planner's look-time constant (the denominator of gain per second; the
   robot's real look stays 10 s) on the apartment probe seeds 1000-1009 (never the benchmark's),
   IDS-Unknown, the three targets, placement ``seed mod n``. docs/results.md reports it: a
   path-weighted choice buys at most 0.04 SPL.
 * ``uniform-share``: the target posterior's uniform share (``AgentConfig.prior_uniform_share``)
-  on the given homes with the benchmark's own seeds of trials ``0 .. trials - 1``, IDS-Unknown,
-  ``--relations misleading`` and ``kb``. On VirtualHome homes this is a sensitivity only: no
+  on the given homes with the seeds of trials ``0 .. trials - 1`` of sweep seed ``--seed``
+  (default 0, the benchmark's; use a probe seed, e.g. 1000, on the probe homes), IDS-Unknown,
+  ``--relations misleading`` and ``kb`` (``--modes``), ``--targets``, ``--variant`` (e.g.
+  ``start-random``). On VirtualHome homes this is a sensitivity only: no
   constant may be chosen on a home we evaluate on (docs/results.md).
 
 Prints success / views / SPL per (value, mode). ``--jobs`` worker processes (default 2).
@@ -35,7 +38,8 @@ sys.path.insert(0, str(ROOT))
 from slim_fg.benchmark.config import episode_seed  # noqa: E402
 from slim_fg.benchmark.plan import scene_label, scene_placements  # noqa: E402
 from slim_fg.search import agent as agent_module  # noqa: E402
-from slim_fg.search.episode import EpisodeConfig, run_episode  # noqa: E402
+from slim_fg.search.episode import run_episode  # noqa: E402
+from slim_fg.search.variants import episode_config  # noqa: E402
 
 TARGETS = ("cup", "laptop", "coffee machine")
 PROBE_SEEDS = range(1000, 1010)
@@ -72,9 +76,11 @@ def _look_time_episode(job: tuple[float, str, str, str, int, int]) -> tuple[floa
     return value, mode, float(r["success"]), float(r["views"]), _spl(r)
 
 
-def _share_episode(job: tuple[float, str, str, str, int, int]) -> tuple[float, str, float, float, float]:
-    value, mode, scene, target, seed, placement = job
-    cfg = EpisodeConfig()
+def _share_episode(
+    job: tuple[float, str, str, str, int, int, str],
+) -> tuple[float, str, float, float, float]:
+    value, mode, scene, target, seed, placement, variant = job
+    cfg = episode_config(variant)
     cfg = replace(cfg, agent=replace(cfg.agent, prior_uniform_share=value))
     r = run_episode(scene, target, "ids-unknown", seed, placement, config=cfg, relations=mode)
     return value, mode, float(r["success"]), float(r["views"]), _spl(r)
@@ -92,6 +98,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--modes", nargs="+", default=None)
     parser.add_argument("--scene", nargs="+", default=None)
     parser.add_argument("--trials", type=int, default=5)
+    parser.add_argument("--targets", nargs="+", default=list(TARGETS), help="(uniform-share)")
+    parser.add_argument("--seed", type=int, default=0, help="sweep seed of the trials (uniform-share; 0: the benchmark's)")
+    parser.add_argument("--variant", default="default", help="episode variant (uniform-share), e.g. start-random")
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args(argv)
     if args.probe == "look-time":
@@ -105,8 +114,8 @@ def main(argv: list[str] | None = None) -> int:
         values = args.values or [0.3, 0.6]
         modes = args.modes or ["misleading", "kb"]
         scenes = args.scene or [str(ROOT / f"maps/virtualhome/TestScene{k}.yaml") for k in (1, 2)]
-        jobs = [(v, m, s, t, episode_seed(0, scene_label(s), t, k), _placement(s, t, k))
-                for v in values for m in modes for s in scenes for t in TARGETS for k in range(args.trials)]
+        jobs = [(v, m, s, t, episode_seed(args.seed, scene_label(s), t, k), _placement(s, t, k), args.variant)
+                for v in values for m in modes for s in scenes for t in args.targets for k in range(args.trials)]
         work = _share_episode
     with Pool(args.jobs) as pool:  # one episode per task; each worker patches only itself
         out = pool.map(work, jobs, chunksize=1)

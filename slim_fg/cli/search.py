@@ -123,6 +123,11 @@ def _cmd_search(args: argparse.Namespace) -> int:
         f"{outcome}\n  views: {log.views}\n  search time: {log.search_time_s:.1f} s\n"
         f"  path length: {log.path_length_m:.2f} m"
         + (
+            "\n  start: ({:.2f} m, {:.2f} m, {:.2f} rad), drawn from the seed".format(*log.start_pose)
+            if config.start == "random"
+            else ""
+        )
+        + (
             f"\n  oracle path length: {log.oracle_path_length_m:.2f} m"
             if log.oracle_path_length_m is not None
             else ""
