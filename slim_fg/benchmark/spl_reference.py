@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.scene.model import Scene
-from slim_fg.search.episode import resolve_target
+from slim_fg.search.trial import resolve_target
 from slim_fg.search.world import SearchWorld
 from slim_fg.sim.detector import Detector
 from slim_fg.sim.sanity import detects_from

@@ -47,8 +47,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     from slim_fg.io_utils import check_output_path
     from slim_fg.knowledge_base import load_knowledge_base
     from slim_fg.paths import default_kb_path, default_scene_path
-    from slim_fg.search.episode import resolve_target
     from slim_fg.search.methods import get_method
+    from slim_fg.search.trial import resolve_target
 
     out = check_output_path(args.out, "--out", directory=True)
     get_method(args.method)  # a bad --method or --target fails before anything is written

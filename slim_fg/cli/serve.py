@@ -102,7 +102,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
         max_map_pixels=args.max_map_pixels,
     )
     if config.simulate is not None:  # a bad scene is bad input (exit 2), found before binding
-        from slim_fg.search.episode import load_world
+        from slim_fg.search.trial import load_world
 
         load_world(config.simulate)
     family = socket.AF_INET6 if ":" in args.host else socket.AF_INET

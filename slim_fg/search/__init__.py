@@ -18,7 +18,7 @@ _EXPORTS: dict[str, str] = {
     "WorldConfig": "slim_fg.search.world",
     "AgentConfig": "slim_fg.search.agent",
     "SearchAgent": "slim_fg.search.agent",
-    "EpisodeConfig": "slim_fg.search.episode",
+    "EpisodeConfig": "slim_fg.search.trial",
     "EpisodeLog": "slim_fg.search.episode",
     "run_episode": "slim_fg.search.episode",
     "run_search": "slim_fg.search.episode",

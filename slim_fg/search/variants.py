@@ -56,8 +56,8 @@ from dataclasses import replace
 from slim_fg.errors import SlimError
 from slim_fg.location_belief import ContextConfig, MeasurementConfig
 from slim_fg.search.agent_config import AgentConfig
-from slim_fg.search.episode import EpisodeConfig
 from slim_fg.search.relation_modes import RELATION_MODES
+from slim_fg.search.trial import EpisodeConfig
 
 __all__ = ["ABLATIONS", "UnknownVariantError", "episode_config", "parse_variant", "with_relations"]
 

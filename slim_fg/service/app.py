@@ -288,7 +288,7 @@ def create_app(
     @contextlib.asynccontextmanager
     async def lifespan(_: FastAPI) -> AsyncIterator[None]:
         if cfg.simulate is not None:  # build the simulated map before the first session
-            from slim_fg.search.episode import load_world
+            from slim_fg.search.trial import load_world
 
             await asyncio.to_thread(load_world, cfg.simulate)
 

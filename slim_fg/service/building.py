@@ -125,7 +125,7 @@ def _simulated_session(
 
 
 def _load(path: Path, field: str) -> tuple[Scene, SearchWorld]:
-    from slim_fg.search.episode import load_world
+    from slim_fg.search.trial import load_world
 
     try:
         return load_world(path)
