@@ -228,7 +228,7 @@ class BoxRaycaster:
         """Any-hit test of many segments in one open3d call (``test_occlusions``).
 
         Each segment has its own start, so segments seen from many camera poses (e.g.
-        :meth:`slim_fg.sim.detector.EffectiveRegion.contains_many`) go in one call.
+        :meth:`slim_fg.sim.effective_region.EffectiveRegion.contains_many`) go in one call.
 
         Parameters
         ----------

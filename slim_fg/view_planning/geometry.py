@@ -82,7 +82,7 @@ def camera_poses(
     Returns
     -------
     (n, 4, 4) or (4, 4) ``T_world_camera``: ``Rz(yaw) @ Ry(pitch)``, translation (x, y, h); the
-    same transform as :func:`slim_fg.sim.detector.camera_poses`.
+    same transform as :func:`slim_fg.sim.effective_region.camera_poses`.
     """
     poses = np.asarray(poses_xyyaw, dtype=np.float64)
     single = poses.ndim == 1
