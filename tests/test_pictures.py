@@ -247,3 +247,16 @@ def test_belief_frames_show_path_cone_gmm_and_target_on_top(recorded, tmp_path, 
             gif.seek(k)
             sizes.add(gif.size)
         assert gif.n_frames == len(log.snapshots) and len(sizes) == 1
+
+
+def test_benchmark_map_marks_an_episodes_random_start() -> None:
+    """The benchmark's path figure puts the start triangle where the episode started."""
+    from slim_fg.benchmark.report import draw_scene as draw_map
+
+    scene = load_scene(SCENE)
+    fig, ax = plt.subplots()
+    draw_map(ax, scene, start_pose=[1.25, 0.75, 0.3])
+    draw_map(ax, scene)
+    starts = [line.get_xydata()[0].tolist() for line in ax.lines if line.get_marker() == "^"]
+    assert starts == [[1.25, 0.75], list(scene.start_pose[:2])]
+    plt.close(fig)

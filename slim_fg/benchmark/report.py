@@ -231,11 +231,18 @@ def _load_scene(scene_path: str | None) -> Any:
         return None
 
 
-def draw_scene(ax: Axes, scene: Any, target: str | None = None, placement: int = 0) -> None:
+def draw_scene(
+    ax: Axes,
+    scene: Any,
+    target: str | None = None,
+    placement: int = 0,
+    start_pose: Sequence[float] | None = None,
+) -> None:
     """Draw a top-down map of ``scene`` (a :class:`slim_fg.scene.model.Scene`) on ``ax``.
 
-    Rooms as light polygons, obstacles and landmarks as box footprints, the start pose as a
-    triangle and, if ``target`` is given, the target at ``placement`` as a star.
+    Rooms as light polygons, obstacles and landmarks as box footprints, the start pose (the
+    scene's, or ``start_pose`` (x, y, yaw), an episode's random start) as a triangle and, if
+    ``target`` is given, the target at ``placement`` as a star.
     """
     from matplotlib.patches import Polygon
 
@@ -249,7 +256,7 @@ def draw_scene(ax: Axes, scene: Any, target: str | None = None, placement: int =
                 obj.box.footprint_polygon(), closed=True, facecolor="0.75", edgecolor="0.5", lw=0.5
             )
         )
-    x, y, _ = scene.start_pose
+    x, y = (start_pose if start_pose is not None and len(start_pose) >= 2 else scene.start_pose)[:2]
     ax.plot([x], [y], marker="^", color="black", markersize=6, zorder=5)
     if target is not None:
         try:
@@ -311,7 +318,9 @@ def plot_paths(
                 ax.set_axis_off()
                 continue
             if scene is not None:
-                draw_scene(ax, scene, str(record["target"]), int(record["placement"]))
+                draw_scene(
+                    ax, scene, str(record["target"]), int(record["placement"]), record.get("start_pose")
+                )
             side = read_trajectory(out_dir, str(record["key"])) or {}
             path = [p for p in side.get("trajectory", []) if len(p) >= 2]
             if path:
