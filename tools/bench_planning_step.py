@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGETS = ("cup", "laptop", "coffee machine")
@@ -43,7 +44,7 @@ for target in {targets!r}:
 """
 
 
-def _run(tree: Path, scene: str, methods: list[str], seeds: int) -> list[dict[str, object]]:
+def _run(tree: Path, scene: str, methods: list[str], seeds: int) -> list[dict[str, Any]]:
     env = dict(os.environ, PYTHONPATH=str(tree), MPLBACKEND="Agg")
     code = _CHILD.format(targets=TARGETS)
     out = subprocess.run(
@@ -75,8 +76,8 @@ def main(argv: list[str] | None = None) -> int:
                 for _ in range(args.rounds):  # alternate, so drifts of the machine hit both
                     for name, tree in (("ref", ref_tree), ("this", ROOT)):
                         rows = _run(tree, scene, args.methods, args.seeds)
-                        times[name] += [t for r in rows for t in r["steps"]]  # type: ignore[attr-defined]
-                        episodes[name] = [(*r["key"], r["views"], r["path_m"]) for r in rows]  # type: ignore[misc]
+                        times[name] += [t for r in rows for t in r["steps"]]
+                        episodes[name] = [(*r["key"], r["views"], r["path_m"]) for r in rows]
                 ref_ms = 1000 * statistics.median(times["ref"])
                 this_ms = 1000 * statistics.median(times["this"])
                 same = episodes["ref"] == episodes["this"]

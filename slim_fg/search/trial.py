@@ -225,7 +225,11 @@ class SearchTrial:
 def random_start_pose(scene: Scene, world: SearchWorld, rng: np.random.Generator) -> tuple[float, float, float]:
     """A start pose drawn uniformly over the free navigation cells reachable from the scene's
     start (the cell's centre [m]), the yaw uniform in [-pi, pi) [rad]."""
-    field_ = world.navigation.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    field_ = (
+        world.start_distances  # the map's own start: its field is kept
+        if tuple(scene.start_pose[:2]) == tuple(world.scene.start_pose[:2])
+        else world.navigation.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    )
     cells = np.argwhere(np.isfinite(field_.cell_distance_m))  # row-major: a fixed order
     cell = cells[int(rng.integers(cells.shape[0]))]
     xy = world.navigation.cell_center(cell[None, :])[0]

@@ -43,8 +43,8 @@ token                  what it switches (our default -> the paper / the old beha
                        ``--relations MODE`` adds
 ``start-random``       every trial starts at a pose drawn from its seed (the same for every
                        method) instead of the scene's start pose (beyond the paper)
-``paper``              all of the above but ``noisy`` and ``start-random``: the paper's algorithm as printed, with the
-                       paper's detector
+``paper``              all of the above but ``noisy`` and ``start-random``: the paper's algorithm
+                       as printed, with the paper's detector
 =====================  ========================================================================
 """
 

@@ -21,7 +21,7 @@ from slim_fg.location_belief import BeliefEnvironment, RoomRegion
 from slim_fg.location_belief.particles import _as_points  # (n, 3) finite check
 from slim_fg.observation import Detection, Observation
 from slim_fg.scene.model import Room, Scene, SceneObject
-from slim_fg.scene.navigation import NavigationGrid
+from slim_fg.scene.navigation import DistanceField, NavigationGrid
 from slim_fg.scene.voxel_map import WorldGeometry
 from slim_fg.sim.detector import EffectiveRegion, camera_poses
 from slim_fg.view_planning.geometry import MAX_PITCH_RAD, look_at_pitch
@@ -212,9 +212,14 @@ class SearchWorld:
         xs = np.arange(lo[0] + step / 2, hi[0], step)
         ys = np.arange(lo[1] + step / 2, hi[1], step)
         xy = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
-        field = self.navigation.distances_from(np.asarray(self.scene.start_pose[:2], dtype=float))
-        keep = (self.navigation.clearance_m(xy) > 0.0) & np.isfinite(field.at(xy))
+        keep = (self.navigation.clearance_m(xy) > 0.0) & np.isfinite(self.start_distances.at(xy))
         return np.asarray(xy[keep], dtype=np.float64)
+
+    @cached_property
+    def start_distances(self) -> DistanceField:
+        """Path lengths from the scene's start pose to every navigation cell (one Dijkstra sweep,
+        kept: observability and random starts both ask which cells the start reaches)."""
+        return self.navigation.distances_from(np.asarray(self.scene.start_pose[:2], dtype=float))
 
     @cached_property
     def _observer_tree(self) -> Any:

@@ -376,9 +376,9 @@ class EffectiveRegion:
                 h2 = dx * dx
                 h2 += dy * dy
                 flat = np.flatnonzero(h2 <= hi2)  # pose-major: per-pose values by np.repeat
-                counts = np.bincount(flat // sx.size, minlength=o.shape[0])
-                pose = np.repeat(np.arange(o.shape[0]), counts)
+                pose = flat // sx.size
                 col = flat - pose * sx.size
+                counts = np.bincount(pose, minlength=o.shape[0])  # pairs per pose, for np.repeat
                 ex, ey = dx.ravel()[flat], dy.ravel()[flat]  # (s,) [m]
                 ez = sz[col] - np.repeat(o[:, 2], counts)
                 squared = h2.ravel()[flat] + ez * ez
