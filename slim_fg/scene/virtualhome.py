@@ -71,7 +71,7 @@ from __future__ import annotations
 import json
 import logging
 from collections import defaultdict
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -81,6 +81,15 @@ from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError, VocabularyError
 from slim_fg.io_utils import open_text
+from slim_fg.scene.importing import (
+    DroppedPlacement,
+    PlacementTest,
+    open_unreachable_rooms,
+    pick_start,
+    trim_against_walls,
+    undetectable_reasons,
+    unique_id,
+)
 from slim_fg.scene.model import (
     Box,
     Obstacle,
@@ -202,53 +211,9 @@ CORNER_MIN_SIDE_M = 1.5
 TILE_M = 2.5
 WALL_THICKNESS_M = 0.1
 WALL_HEIGHT_M = 2.5
-START_CLEARANCE_M = 0.6
-#: Width of a doorway cut where no door jamb joins a room to the rest [m].
-FALLBACK_DOOR_M = 1.0
 FLOOR_STANDING_M = 0.1
 MIN_OBSTACLE_HEIGHT_M = 0.3
 MIN_OBSTACLE_AREA_M2 = 0.04
-
-
-#: ``test(scene, target) -> reasons``: for each placement of ``target`` (a target object that
-#: ``scene`` may lack), ``""`` if a reachable pose can detect it there, else why not. The CLI
-#: passes :func:`slim_fg.sim.sanity.placement_reasons` (the ray-cast detector); the scene layer
-#: cannot import it.
-PlacementTest = Callable[[Scene, SceneObject], Sequence[str]]
-
-
-@dataclass(frozen=True)
-class DroppedPlacement:
-    """A graph instance of a target class that no reachable pose can detect.
-
-    Attributes
-    ----------
-    target_id : the target object it would have been a placement of.
-    index : its index among the target's instances in the graph (0-based).
-    node : the VirtualHome node, ``<class_name>_<id>``.
-    center : (3,) the target's box centre there [m].
-    support : the landmark it stands on or is inside, or None.
-    reason : why it cannot be detected (``"inside cabinet_12"``, ``"inside closed fridge_5"``).
-    kept : True when kept as a placement marked ``searchable: false`` (``keep_undetectable``).
-    """
-
-    target_id: str
-    index: int
-    node: str
-    center: NDArray[np.float64]
-    support: str | None
-    reason: str
-    kept: bool = False
-
-    def describe(self) -> str:
-        """``dropped placement K of T (node N, on S at x,y,z): no reachable pose can detect it (why)``."""
-        verb = "kept unsearchable" if self.kept else "dropped"
-        where = f"on {self.support} at " if self.support else "at "
-        xyz = ",".join(f"{v:.2f}" for v in self.center)
-        return (
-            f"{verb} placement {self.index} of {self.target_id} (node {self.node}, {where}{xyz}): "
-            f"no reachable pose can detect it ({self.reason})"
-        )
 
 
 @dataclass(frozen=True)
@@ -540,25 +505,6 @@ def _walls(layout: _Layout, jambs: list[Box]) -> list[Obstacle]:
     return obstacles
 
 
-def _trim_against_walls(box: Box, walls: Sequence[Obstacle], tolerance: float) -> Box | None:
-    """Push an axis-aligned box's faces out of the walls it cuts into; None if nothing is left."""
-    lo = box.center - box.size / 2
-    hi = box.center + box.size / 2
-    for wall in walls:
-        wlo = wall.box.center - wall.box.size / 2
-        whi = wall.box.center + wall.box.size / 2
-        overlap = np.minimum(hi, whi) - np.maximum(lo, wlo)
-        if np.all(overlap > 0) and overlap.min() > tolerance:
-            axis = int(np.argmin(overlap[:2]))
-            if box.center[axis] < wall.box.center[axis]:
-                hi[axis] = wlo[axis]
-            else:
-                lo[axis] = whi[axis]
-    lo[2] = max(lo[2], 0.0)  # nothing below the floor
-    if np.any(hi - lo <= 0.02):
-        return None
-    return Box(center=(lo + hi) / 2, size=hi - lo)
-
 
 # --- the import ------------------------------------------------------------------------------
 
@@ -674,7 +620,7 @@ def import_virtualhome(
             cls = vocab.canonical(node.class_name)
         except VocabularyError as exc:
             raise SceneError(f"{source}: room node {node.id}: {exc}") from None
-        rid = _unique(cls.replace(" ", "_"), used_ids)
+        rid = unique_id(cls.replace(" ", "_"), used_ids)
         outline = np.array([layout.corner(i, j) for i, j in _trace_outline(cells)])
         rooms.append(Room(id=rid, class_name=cls, polygon=outline, z_min=0.0, z_max=WALL_HEIGHT_M))
         room_of_node[node.id] = rid
@@ -715,7 +661,7 @@ def import_virtualhome(
         info = vocab.get(mapped) if mapped is not None else None
         if info is not None and info.category == "object" and not info.movable:
             cls = info.name
-            box = _trim_against_walls(node.box, walls, OVERLAP_TOLERANCE_M / 2)
+            box = trim_against_walls(node.box, walls, OVERLAP_TOLERANCE_M / 2)
             if box is None:
                 continue
             landmarks[node.id] = SceneObject(
@@ -730,7 +676,7 @@ def import_virtualhome(
                 and box.size[2] >= MIN_OBSTACLE_HEIGHT_M
                 and box.size[0] * box.size[1] >= MIN_OBSTACLE_AREA_M2
             ):
-                trimmed = _trim_against_walls(box, walls, OVERLAP_TOLERANCE_M / 2)
+                trimmed = trim_against_walls(box, walls, OVERLAP_TOLERANCE_M / 2)
                 if trimmed is not None:
                     obstacles.append(
                         Obstacle(id=f"{node.class_name}_{node.id}", box=trimmed, kind="furniture")
@@ -780,8 +726,8 @@ def import_virtualhome(
         robot=robot,
         description=f"Imported from VirtualHome graph {Path(source).name} by slim-fg (seed {seed}).",
     )
-    scene = replace(scene, start_pose=_pick_start(scene, rng))
-    scene = _open_unreachable_rooms(scene, source)
+    scene = replace(scene, start_pose=pick_start(scene, rng))
+    scene = open_unreachable_rooms(scene, source)
 
     # targets
     target_objects: list[SceneObject] = []
@@ -837,7 +783,7 @@ def import_virtualhome(
             _snap_to_support(p, size, by_id) if not known else p
             for p, (_, known) in zip(candidates, origins, strict=True)
         ]
-        reasons = _undetectable(scene, target_id, cls, size, candidates, placement_test)
+        reasons = undetectable_reasons(scene, target_id, cls, size, candidates, placement_test)
         reasons = [known or found for (_, known), found in zip(origins, reasons, strict=True)]
         visible = [p for p, why in zip(candidates, reasons, strict=True) if not why]
         hidden = [
@@ -867,7 +813,7 @@ def import_virtualhome(
                 scene, cls, size, graph_placements, support_classes,
                 add_placements + max_placements, rng,
             )
-            extra_reasons = _undetectable(scene, target_id, cls, size, extras, placement_test)
+            extra_reasons = undetectable_reasons(scene, target_id, cls, size, extras, placement_test)
             good = [p for p, why in zip(extras, extra_reasons, strict=True) if not why]
             for p in good[:add_placements]:
                 room = int(scene.room_at(p.center[None, :2])[0])
@@ -943,27 +889,6 @@ def _surface_above(box: Box, landmarks: Any, classes: Sequence[str]) -> SceneObj
                 return obj  # type: ignore[no-any-return]
     return None
 
-
-def _undetectable(
-    scene: Scene,
-    target_id: str,
-    cls: str,
-    size: NDArray[np.float64],
-    placements: Sequence[Placement],
-    test: PlacementTest | None,
-) -> list[str]:
-    """Per placement, why no reachable pose can detect it (``""`` where one can; all ``""``
-    without a test)."""
-    if not placements or test is None:
-        return [""] * len(placements)
-    probe = SceneObject(
-        id=target_id,
-        class_name=cls,
-        box=Box(placements[0].center, size),
-        is_target=True,
-        placements=tuple(placements),
-    )
-    return list(test(scene, probe))
 
 
 def _extra_placements(
@@ -1168,135 +1093,3 @@ def _describe_split(obj: SceneObject, node: _Node, arms: Sequence[SceneObject]) 
     )
 
 
-def _open_unreachable_rooms(scene: Scene, source: str, max_openings: int = 10) -> Scene:
-    """Cut a doorway into a wall for each room the robot cannot reach from its start.
-
-    Graphs join rooms through door jambs; a passage without one (an open arch) would be walled
-    off by the tile-lattice walls. For every room that has free space but none reachable, the
-    wall between it and the reachable part with the longest stretch free on both sides gets a
-    :data:`FALLBACK_DOOR_M` opening in the middle of that stretch (logged).
-    """
-    from slim_fg.scene.validation import free_space
-
-    for _ in range(max_openings):
-        space = free_space(scene)
-        cells = space.cell_centers(np.ones_like(space.free))
-        room_index = scene.room_at(cells).reshape(space.free.shape)
-        cut_off = [
-            k
-            for k in range(len(scene.rooms))
-            if (space.free & (room_index == k)).any()
-            and not (space.reachable & (room_index == k)).any()
-        ]
-        if not cut_off:
-            return scene
-        best: tuple[float, int, float] | None = None  # (free length, obstacle index, centre)
-        for index, wall in enumerate(scene.obstacles):
-            if wall.kind != "wall":
-                continue
-            box = wall.box
-            along = 0 if box.size[0] >= box.size[1] else 1
-            across = 1 - along
-            half = box.size[along] / 2
-            ts = np.arange(-half + 0.05, half - 0.05 + 1e-9, 0.05)
-            if len(ts) == 0:
-                continue
-            pts = np.repeat(box.center[None, :2], len(ts), axis=0)
-            pts[:, along] += ts
-            sides = []
-            for sign in (-1.0, 1.0):
-                side = pts.copy()
-                side[:, across] += sign * (box.size[across] / 2 + scene.robot.radius_m + 0.1)
-                ij = np.floor((side - scene.bounds_min[:2]) / space.resolution).astype(int)
-                ok = np.all((ij >= 0) & (ij < space.free.shape), axis=1)
-                ij = np.clip(ij, 0, np.array(space.free.shape) - 1)
-                sides.append(
-                    (
-                        ok & space.free[ij[:, 0], ij[:, 1]],
-                        ok & space.reachable[ij[:, 0], ij[:, 1]],
-                        np.where(ok, room_index[ij[:, 0], ij[:, 1]], -1),
-                    )
-                )
-            (free_a, reach_a, room_a), (free_b, reach_b, room_b) = sides
-            good = (
-                free_a
-                & free_b
-                & ((reach_a & np.isin(room_b, cut_off)) | (reach_b & np.isin(room_a, cut_off)))
-            )
-            # longest run of good samples
-            run_start, best_run = None, (0.0, 0.0)
-            for k, flag in enumerate([*good.tolist(), False]):
-                if flag and run_start is None:
-                    run_start = k
-                elif not flag and run_start is not None:
-                    length = (k - run_start) * 0.05
-                    if length > best_run[0]:
-                        best_run = (length, float((ts[run_start] + ts[k - 1]) / 2))
-                    run_start = None
-            if best_run[0] >= 0.2 and (best is None or best_run[0] > best[0]):
-                best = (best_run[0], index, best_run[1])
-        if best is None:
-            LOGGER.warning(
-                "%s: rooms %s cannot be reached and no wall can be opened",
-                source,
-                [scene.rooms[k].id for k in cut_off],
-            )
-            return scene
-        _, index, centre = best
-        wall = scene.obstacles[index]
-        box = wall.box
-        along = 0 if box.size[0] >= box.size[1] else 1
-        lo = box.center[along] - box.size[along] / 2
-        hi = box.center[along] + box.size[along] / 2
-        door_lo = box.center[along] + centre - FALLBACK_DOOR_M / 2
-        door_hi = box.center[along] + centre + FALLBACK_DOOR_M / 2
-        pieces = []
-        for k, (a, b) in enumerate(((lo, door_lo), (door_hi, hi))):
-            if b - a > 0.02:
-                center = box.center.copy()
-                size = box.size.copy()
-                center[along], size[along] = (a + b) / 2, b - a
-                pieces.append(
-                    Obstacle(id=f"{wall.id}_{'ab'[k]}", box=Box(center, size), kind="wall")
-                )
-        LOGGER.warning(
-            "%s: no door joins room(s) %s; opened %.1f m in %s",
-            source,
-            [scene.rooms[k].id for k in cut_off],
-            FALLBACK_DOOR_M,
-            wall.id,
-        )
-        scene = replace(
-            scene, obstacles=scene.obstacles[:index] + tuple(pieces) + scene.obstacles[index + 1 :]
-        )
-    return scene
-
-
-def _pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, float]:
-    from scipy import ndimage
-
-    from slim_fg.scene.validation import free_space
-
-    space = free_space(scene)
-    inside = (scene.room_at(space.cell_centers(np.ones_like(space.free))) >= 0).reshape(
-        space.free.shape
-    )
-    labels, n = ndimage.label(space.free & inside)
-    if n == 0:
-        raise SceneError(f"{scene.source}: no free space for the robot")
-    sizes = ndimage.sum(space.free & inside, labels, index=np.arange(1, n + 1))
-    largest = labels == (int(np.argmax(sizes)) + 1)
-    good = largest & (space.clearance >= START_CLEARANCE_M)
-    if not good.any():
-        good = largest & (space.clearance >= space.clearance[largest].max() - 1e-9)
-    cells = space.cell_centers(good)
-    x, y = cells[int(rng.integers(len(cells)))]
-    return (round(float(x), 3), round(float(y), 3), 0.0)
-
-
-def _unique(base: str, used: set[str]) -> str:
-    candidate, k = base, 2
-    while candidate in used:
-        candidate, k = f"{base}_{k}", k + 1
-    used.add(candidate)
-    return candidate

@@ -246,7 +246,7 @@ def placement_detectability(
 def placement_reasons(scene: Scene, target: SceneObject) -> list[str]:
     """Why each placement of ``target`` cannot be detected in ``scene`` (``""`` where it can).
 
-    The :data:`slim_fg.scene.virtualhome.PlacementTest` the scene importer takes: ``scene`` may
+    The :data:`slim_fg.scene.importing.PlacementTest` the scene importer takes: ``scene`` may
     lack ``target`` (it is added, or replaced by id); the geometry and navigation grid are built
     from ``scene`` at the search's default resolutions.
     """
