@@ -122,17 +122,27 @@ class Vocabulary:
         Raises
         ------
         VocabularyError
-            If no class is named by ``phrase``; the message lists the valid names.
+            If no class is named by ``phrase``; the message names the closest ones.
         """
         key = normalize_phrase(phrase)
         name = self._by_phrase.get(key)
         if name is None:
             if key.endswith("s") and key[:-1] in self._by_phrase:
                 return self._by_phrase[key[:-1]]
-            raise VocabularyError(
-                f"unknown class {phrase!r}; known classes: {', '.join(sorted(self._by_name))}"
-            )
+            raise VocabularyError(self._unknown_message(phrase, key))
         return name
+
+    def _unknown_message(self, phrase: str, key: str) -> str:
+        """``unknown class 'cupp'; did you mean 'cup'?``: the closest names (difflib), not all."""
+        import difflib
+
+        close = difflib.get_close_matches(key, list(self._by_phrase), n=6, cutoff=0.75)
+        names = list(dict.fromkeys(self._by_phrase[c] for c in close))[:3]
+        hint = f"; did you mean {' or '.join(repr(n) for n in names)}?" if names else ""
+        return (
+            f"unknown class {phrase!r}{hint} ({len(self._by_name)} known classes, "
+            f"listed in {self.source})"
+        )
 
     def get(self, phrase: str) -> ClassInfo:
         """The :class:`ClassInfo` of the class that ``phrase`` names."""

@@ -48,6 +48,7 @@ from slim_fg.scene.model import (
     Scene,
     SceneObject,
     SensorConfig,
+    SmallObject,
 )
 from slim_fg.vocabulary import Vocabulary, load_vocabulary
 
@@ -67,11 +68,13 @@ _TOP_KEYS = {
     "obstacles",
     "rooms",
     "objects",
+    "small_objects",
 }
 _BOX_KEYS = {"min", "max", "z", "position", "center", "size", "yaw"}
 _OBSTACLE_KEYS = _BOX_KEYS | {"id", "kind", "note"}
 _ROOM_KEYS = {"id", "class", "polygon", "min", "max", "z_min", "z_max"}
 _OBJECT_KEYS = _BOX_KEYS | {"id", "class", "target", "placements", "mesh", "support", "note"}
+_SMALL_OBJECT_KEYS = {"class", "position", "support"}
 _PLACEMENT_KEYS = {"position", "center", "yaw", "support", "searchable", "origin", "note"}
 
 
@@ -397,6 +400,20 @@ def scene_from_dict(
             )
         )
 
+    small_objects: list[SmallObject] = []
+    for i, item in enumerate(r.sequence(doc.get("small_objects"), "small_objects")):
+        field = f"small_objects[{i}]"
+        entry = r.mapping(item, field, _SMALL_OBJECT_KEYS)
+        cls = _parse_class(r, vocab, entry.get("class"), f"{field}.class", "object")
+        support = entry.get("support")
+        small_objects.append(
+            SmallObject(
+                class_name=cls,
+                position=r.vector(entry.get("position"), f"{field}.position", (3,)),
+                support=None if support is None else r.text(support, f"{field}.support"),
+            )
+        )
+
     if "start_pose" not in doc:
         raise r.error("start_pose", "missing")
     raw_pose = doc["start_pose"]
@@ -420,6 +437,7 @@ def scene_from_dict(
             sensor=sensor,
             robot=robot,
             description=str(doc.get("description", "") or ""),
+            small_objects=tuple(small_objects),
         )
     except ValueError as exc:
         raise r.error("<top level>", str(exc)) from None
@@ -474,7 +492,7 @@ def load_scene(
         path = default_scene_path()
     source = str(path)
     if not Path(path).is_file():
-        raise FileNotFoundError(f"{source}: no such scene file")
+        raise FileNotFoundError(f"{source}: scene file not found")
     try:
         with open_text(path) as handle:
             text = handle.read()
@@ -572,6 +590,12 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
             entry["mesh"] = obj.mesh
         objects.append(entry)
     doc["objects"] = objects
+    if scene.small_objects:
+        doc["small_objects"] = [
+            {"class": o.class_name, "position": [_r(v) for v in o.position]}
+            | ({} if o.support is None else {"support": o.support})
+            for o in scene.small_objects
+        ]
     return doc
 
 

@@ -152,10 +152,12 @@ def _cached_world(scene_path: str, mtime: float, config: WorldConfig) -> tuple[S
 def load_world(
     scene_path: str | Path, config: WorldConfig | None = None
 ) -> tuple[Scene, SearchWorld]:
-    """Load a scene file and build its map, cached per process (the benchmark reuses it)."""
-    path = Path(scene_path)
-    if not path.is_file():
-        raise SceneError(f"{path}: scene file not found")
+    """Load a scene (a file, or a bundled name such as ``apartment``: see
+    :func:`slim_fg.scene.catalog.resolve_scene`) and build its map, cached per process (the
+    benchmark reuses it)."""
+    from slim_fg.scene.catalog import resolve_scene
+
+    path = resolve_scene(scene_path)
     return _cached_world(str(path.resolve()), path.stat().st_mtime, config or WorldConfig())
 
 
