@@ -7,6 +7,10 @@ Subcommands::
     slim-fg scene import MAP.yaml --format occupancy --out SCENE.yaml
     slim-fg scene render SCENE.yaml --out scene.png [--map MAP.yaml] [--placement TARGET=K ...]
     slim-fg scene check SCENE.yaml
+    slim-fg scene list
+
+SCENE is a file or a bundled scene's name (``apartment``, ``virtualhome/TestScene1``: ``scene
+list``).
 
 Exit status 0 on success, 2 on bad input (message on stderr, no output file written). ``check``
 also exits 2, with one line per placement, when a target placement not marked
@@ -115,6 +119,23 @@ def register(subparsers: Any) -> None:
     p_check.add_argument("scene", help="scene .yaml")
     p_check.set_defaults(func=_cmd_check)
 
+    p_list = sub.add_parser(
+        "list", help="list the bundled scenes (names every --scene accepts)",
+        description="List the scenes bundled under maps/ by name, with their files: every "
+        "command's --scene (and 'scene check' / 'scene render') takes a name or a path.",
+        epilog="example: slim-fg scene list; slim-fg search --scene virtualhome/TestScene1",
+    )
+    p_list.set_defaults(func=_cmd_list)
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from slim_fg.scene.catalog import bundled_scenes
+
+    scenes = bundled_scenes()
+    width = max(len(n) for n in scenes) if scenes else 0
+    print("\n".join(f"{name:<{width}}  {path}" for name, path in scenes.items()))
+    return 0
+
 
 def _cmd_import(args: argparse.Namespace) -> int:
     from slim_fg.io_utils import check_input_file, check_output_path
@@ -178,11 +199,12 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
 def _cmd_render(args: argparse.Namespace) -> int:
     from slim_fg.io_utils import check_input_file, check_output_path
+    from slim_fg.scene.catalog import resolve_scene
     from slim_fg.scene.render import render_scene
     from slim_fg.scene.scene_file import load_scene
 
     check_output_path(args.out, "--out")
-    scene = load_scene(args.scene)
+    scene = load_scene(resolve_scene(args.scene))
     if args.map is not None:
         from slim_fg.scene.occupancy import read_occupancy_map
 
@@ -214,10 +236,11 @@ def _summary_line(scene: Any) -> str:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
+    from slim_fg.scene.catalog import resolve_scene
     from slim_fg.scene.scene_file import load_scene
     from slim_fg.sim.sanity import placement_detectability
 
-    scene = load_scene(args.scene)
+    scene = load_scene(resolve_scene(args.scene))
     detectability = {(d.target_id, d.placement_index): d for d in placement_detectability(scene)}
     bad = [
         d
