@@ -26,11 +26,13 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import os
 import socket
 import time
+import uuid
 from collections.abc import Iterator, Mapping, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from slim_fg.benchmark.config import BenchmarkError
@@ -78,6 +80,24 @@ def timed_episode(episode_fn: EpisodeFn, spec: EpisodeSpec) -> tuple[dict, float
     if spec.trial != 0:
         result.pop("trajectory", None)
     return result, wall_time_s
+
+
+def on_worker(spec: EpisodeSpec) -> EpisodeSpec:
+    """``spec`` with its scene and KB files' paths made absolute, for a worker in another folder.
+
+    A Dask worker runs in its own working directory (often on another machine), so a relative
+    ``--scene maps/x.yaml`` would name another file there, or none. The record keeps the path as
+    given (the caller records the original spec), so a sweep's records do not depend on the
+    executor.
+    """
+    kb_path = None if spec.kb_path is None else _absolute(spec.kb_path)
+    return replace(spec, scene_path=_absolute(spec.scene_path), kb_path=kb_path)
+
+
+def _absolute(path: str) -> str:
+    """The absolute path of an existing file; anything else as it is (a bundled scene's name,
+    such as ``apartment``, is resolved by the worker's own installation)."""
+    return os.path.abspath(path) if os.path.isfile(path) else path
 
 
 def _describe(exc: BaseException) -> str:
@@ -163,17 +183,26 @@ def run_dask(
                 f"({reason if len(reason) <= 120 else reason[:117] + '...'})"
             ) from None
     try:
+        run = uuid.uuid4().hex[:8]  # task keys unique to this run: two sweeps never share one
         futures = {
-            client.submit(timed_episode, episode_fn, spec, pure=False): spec for spec in specs
+            client.submit(
+                timed_episode, episode_fn, on_worker(spec), key=f"{spec.key}-{run}", pure=False
+            ): spec
+            for spec in specs
         }
+        # A task whose worker dies is run again elsewhere by the scheduler (up to its
+        # distributed.scheduler.allowed-failures, 3 by default, then KilledWorker); its future
+        # completes once either way, so every episode comes back exactly once.
         for future in dask_as_completed(list(futures)):
-            spec = futures[future]
-            if future.status == "error":
-                yield EpisodeOutcome(spec, None, _describe(future.exception()), 0.0)
-            else:
+            spec = futures.pop(future)
+            try:
                 result, wall_time_s = future.result()
-                yield EpisodeOutcome(spec, result, None, wall_time_s)
+            except Exception as exc:  # raised in the episode, KilledWorker, or cancelled
+                outcome = EpisodeOutcome(spec, None, _describe(exc), 0.0)
+            else:
+                outcome = EpisodeOutcome(spec, result, None, wall_time_s)
             future.release()
+            yield outcome
     finally:
         client.close()
         if cluster is not None:
