@@ -3,15 +3,18 @@
 Input: :class:`~slim_fg.relation_graph.compiled.CompiledFactorGraph`.
 Output: one normalised marginal ``(card_i,)`` per variable.
 
-Three independent methods:
+:func:`exact_marginals` (what ``slim-fg fg solve --method exact`` runs) uses the junction tree of
+:mod:`slim_fg.relation_graph.junction_tree`, limited by the largest clique table of its
+elimination order (:data:`MAX_EXACT_STATES` entries), not by the joint state count. Three
+independent references for tests:
 
 * :func:`brute_force_marginals` enumerates the joint table (numpy, tiny graphs only).
 * :func:`pgmpy_marginals` runs pgmpy ``VariableElimination`` on the pgmpy form of the graph.
 * :func:`gtsam_marginals` builds a gtsam ``DiscreteFactorGraph`` and reads
   ``DiscreteMarginals.marginalProbabilities`` (slow: 30 s for the 5-entity SLiM graph).
 
-All three are exponential in the graph's treewidth: the SLiM relation graph is only feasible at 5
-entities (the 6-entity junction tree needs ~100 GB).
+All are exponential in the graph's treewidth: the SLiM relation graph's cliques grow as 6**k with
+the number of entities (see docs/bp_engine.md for the sizes).
 """
 
 from __future__ import annotations
@@ -19,9 +22,15 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from slim_fg.errors import FactorGraphError, InconsistentEvidenceError, SizeLimitError
+from slim_fg.errors import FactorGraphError, InconsistentEvidenceError
 from slim_fg.relation_graph.compiled import CompiledFactorGraph
 from slim_fg.relation_graph.evidence import check_evidence, describe_factors
+from slim_fg.relation_graph.junction_tree import (
+    MAX_CLIQUE_STATES,
+    EliminationOrder,
+    elimination_order,
+    junction_tree,
+)
 
 __all__ = [
     "MAX_EXACT_STATES",
@@ -35,20 +44,14 @@ __all__ = [
 #: Largest joint table :func:`brute_force_marginals` will build (entries, float64 -> 8x bytes).
 MAX_BRUTE_FORCE_STATES = 2**24
 
-#: Largest joint state space :func:`exact_marginals` accepts (the 5-entity SLiM graph has
-#: 6**10 = 6.0e7 states and takes seconds; the 6-entity one, 4.7e11, needs ~100 GB).
-MAX_EXACT_STATES = 10**8
+#: Largest clique table :func:`exact_marginals` builds (entries; the junction tree's limit).
+MAX_EXACT_STATES = MAX_CLIQUE_STATES
 
 
-def check_exact_size(graph: CompiledFactorGraph, max_states: int = MAX_EXACT_STATES) -> None:
-    """Raise :class:`SizeLimitError` if the joint has more than ``max_states`` states."""
-    size = float(np.prod(graph.cardinalities.astype(np.float64))) if graph.n_variables else 1.0
-    if size > max_states:
-        raise SizeLimitError(
-            f"exact inference: the joint of {graph.n_variables} variables has {size:.3g} states, "
-            f"above the limit of {max_states:.3g} (slim_fg.relation_graph.exact.MAX_EXACT_STATES); "
-            "use loopy BP (slim-fg fg solve --method bp) for this graph"
-        )
+def check_exact_size(graph: CompiledFactorGraph, max_states: float = MAX_EXACT_STATES) -> EliminationOrder:
+    """The elimination order :func:`exact_marginals` will use; :class:`SizeLimitError` if its
+    largest clique table has more than ``max_states`` entries (found before allocating tables)."""
+    return elimination_order(graph, max_states=max_states)
 
 
 def _no_mass(graph: CompiledFactorGraph) -> InconsistentEvidenceError:
@@ -133,19 +136,19 @@ def gtsam_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
     return out
 
 
-def exact_marginals(graph: CompiledFactorGraph) -> list[NDArray[np.float64]]:
-    """Exact marginals: brute force when the joint is small, else pgmpy variable elimination.
+def exact_marginals(graph: CompiledFactorGraph, max_states: float = MAX_EXACT_STATES) -> list[NDArray[np.float64]]:
+    """Exact marginals ``(card_i,)`` per variable by the junction tree (:func:`junction_tree`).
 
     Raises
     ------
     SizeLimitError
-        Above :data:`MAX_EXACT_STATES` joint states (before allocating anything).
+        If the elimination order's largest clique table has more than ``max_states`` entries
+        (before allocating any table).
     InconsistentEvidenceError
         If the factors cannot all hold (partition function 0), naming them.
     """
-    check_exact_size(graph)
     check_evidence(graph)
-    size = float(np.prod(graph.cardinalities.astype(np.float64)))
-    if size <= MAX_BRUTE_FORCE_STATES:
-        return brute_force_marginals(graph)
-    return pgmpy_marginals(graph)
+    result = junction_tree(graph, max_states=max_states)
+    if not np.isfinite(result.log_partition):
+        raise _no_mass(graph)
+    return result.marginals
