@@ -27,9 +27,10 @@ BP[updates=PARALL,damping=0.5,tol=1e-9]: same start (uniform messages), geometri
 stopping rule (largest change of any variable or factor belief <= tol), so it reaches libDAI's
 fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
 sweeps over colour classes of factors, undamped by default) converges in fewer sweeps but may
-reach another BP fixed point on loopy graphs. --method exact uses brute force or pgmpy variable
-elimination: small graphs only (at most 1e8 joint states, e.g. the 5-entity SLiM graph; larger
-graphs are refused at once: use BP).
+reach another BP fixed point on loopy graphs. --method exact runs a junction tree (greedy
+min-fill / min-weight elimination order): limited by the largest clique table, at most 1e8
+entries (libDAI's 37-variable ALARM network: 144; the 5-entity SLiM graph: 1.7e6); larger graphs
+are refused at once: use BP.
 
 Factors that contradict each other (no joint state has positive weight) are an error naming
 them, for both methods, rather than made-up marginals."""
@@ -50,7 +51,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("graph", metavar="GRAPH", help=".fg or .uai file, optionally gzipped")
     p.add_argument("--method", choices=("bp", "exact"), default="bp",
-                   help="loopy BP (default) or exact inference (tiny graphs only)")
+                   help="loopy BP (default) or exact inference (junction tree; small treewidth only)")
     p.add_argument("--schedule", choices=("parallel", "sequential"), default="parallel",
                    help="BP message schedule (default: parallel)")
     p.add_argument("--damping", type=bounded_float(0.0, 1.0, high_open=True), default=None,
