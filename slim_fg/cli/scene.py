@@ -93,7 +93,9 @@ def register(subparsers: Any) -> None:
         "(ids and room names as labels that do not overlap), optionally over a ROS map.",
     )
     p_render.add_argument("scene", help="scene .yaml")
-    p_render.add_argument("--out", required=True, help="PNG to write")
+    p_render.add_argument(
+        "--out", required=True, help="picture to write (format by suffix: .png, .jpg, .pdf, .svg)"
+    )
     p_render.add_argument("--map", default=None, help="ROS map .yaml to draw underneath")
     p_render.add_argument(
         "--dpi", type=bounded_int(*DPI_RANGE), default=120,
@@ -198,12 +200,14 @@ def _cmd_import(args: argparse.Namespace) -> int:
 
 
 def _cmd_render(args: argparse.Namespace) -> int:
+    from slim_fg.figures import figure_format
     from slim_fg.io_utils import check_input_file, check_output_path
     from slim_fg.scene.catalog import resolve_scene
     from slim_fg.scene.render import render_scene
     from slim_fg.scene.scene_file import load_scene
 
     check_output_path(args.out, "--out")
+    figure_format(args.out, "--out")  # .jpg writes JPEG; a suffix with no writer: exit 2 now
     scene = load_scene(resolve_scene(args.scene))
     if args.map is not None:
         from slim_fg.scene.occupancy import read_occupancy_map
