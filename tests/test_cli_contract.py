@@ -33,9 +33,15 @@ def _parsers() -> list[tuple[str, argparse.ArgumentParser]]:
 
 
 @pytest.mark.parametrize(("name", "parser"), _parsers(), ids=[n for n, _p in _parsers()])
-def test_every_command_and_option_has_help_and_the_exit_codes(name, parser):
+def test_every_command_and_option_has_help_an_example_and_the_exit_codes(name, parser):
     text = parser.format_help()
     assert "exit status:" in text and "130" in text, name
+    if name == "slim-fg":  # the whole table here, once
+        assert EXIT_CODES.splitlines()[1].strip() in text
+    else:  # an example that names the command; the table only in slim-fg --help
+        assert EXIT_CODES.splitlines()[1].strip() not in text, name
+        example = text.split("example:\n", 1)[1].splitlines()[0].strip()
+        assert example.startswith(name), (name, example)
     assert parser.description or name == "slim-fg", f"{name}: no description"
     for action in parser._actions:
         if action.help == argparse.SUPPRESS:
@@ -269,3 +275,11 @@ def test_fg_messages_quote_the_bad_value(tmp_path, capsys, value, quoted):
     assert main(["fg", "solve", str(graph), "--out", str(tmp_path / "m.json")]) == 2
     err = capsys.readouterr().err
     assert quoted in err and "factor 0 over ['0']" in err, err
+
+
+@pytest.mark.parametrize("command", sorted(cli_main.EXAMPLES))
+def test_every_help_example_parses(command):
+    for line in cli_main.EXAMPLES[command]:
+        argv = line.split()
+        assert argv[0] == "slim-fg" and " ".join(argv[1:]).startswith(command)
+        build_parser().parse_args(argv[1:])  # a usage error would exit 2

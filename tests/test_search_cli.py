@@ -34,6 +34,35 @@ def test_search_json_plot_and_gif(tmp_path, capsys):
     assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     printed = capsys.readouterr().out
     assert "views:" in printed and "search time:" in printed and "path length:" in printed
+    for path in (out, png, gif):  # every file written is named
+        assert f"wrote {path} (" in printed
+
+
+def test_search_plot_writes_the_format_of_its_suffix(tmp_path, capsys):
+    jpg = tmp_path / "p.jpg"
+    main(["search", "--scene", SCENE, "--target", "cup", "--method", "uds", "--seed", "4",
+          "--max-time", "20", "--plot", str(jpg)])
+    assert jpg.read_bytes()[:3] == b"\xff\xd8\xff"  # JPEG, not PNG bytes under a .jpg name
+    assert f"wrote {jpg} (" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("option", "name"), [("--plot", "p.bmp"), ("--plot", "p.gif"), ("--gif", "b.png")])
+def test_search_refuses_a_picture_suffix_it_cannot_write(tmp_path, capsys, option, name):
+    assert main(["search", "--scene", SCENE, option, str(tmp_path / name)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{option} {tmp_path / name}:" in err
+    assert not (tmp_path / name).exists()
+
+
+def test_search_takes_a_bundled_scene_by_name_from_any_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["search", "--scene", "apartmnt"]) == 2
+    assert "did you mean 'apartment'?" in capsys.readouterr().err
+    assert main(["scene", "list"]) == 0
+    listed = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in listed][:2] == ["apartment", "kitchen_living"]
+    assert main(["scene", "check", "virtualhome/TestScene1"]) == 0
+    assert "OK  (TestScene1)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(

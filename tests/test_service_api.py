@@ -292,7 +292,9 @@ def test_ros_pose_helpers():
         ({"target": "cup", "simulate": True, "placement": 7}, "placement", "placement(s)"),
         ({"target": "cup", "simulate": True, "seed": -1}, "seed", "greater than or equal"),
         ({"target": "cup", "simulate": True, "kb": "nope"}, "kb", "no knowledge base called 'nope'"),
-        ({"target": "cup", "scene": "nope"}, "scene", "no scene called 'nope'; available: apartment"),
+        ({"target": "cup", "scene": "nope"}, "scene", "nope: scene file not found, nor a scene name (scenes: apartment"),
+        ({"target": "cup", "scene": "apartmnt"}, "scene", "did you mean 'apartment'?"),
+        ({"target": "cup", "scene": "ros/sample_map"}, "scene", "scene file not found"),
         ({"target": "cup", "simulate": True, "colour": "red"}, "colour", "Extra inputs"),
     ],
 )
@@ -318,7 +320,7 @@ def test_names_resolve_only_to_files_inside_the_roots(tmp_path):
     config = ServiceConfig(data_dir=root)
     assert config.resolve_scene("two_rooms") == (root / "maps" / "two_rooms.yaml").resolve()
     assert config.resolve_scene("virtualhome/TestScene1").name == "TestScene1.yaml"
-    with pytest.raises(ValueError, match="no scene called 'link'"):
+    with pytest.raises(ValueError, match="link: scene file not found"):
         config.resolve_scene("link")  # a link out of the folder is not followed
 
 
@@ -526,3 +528,16 @@ def test_sessions_are_isolated(sim):
     assert belief_a["objects"][0]["positions"] != belief_b["objects"][0]["positions"]
     # an id is 128 random bits: a neighbour's id is not derivable from one's own
     _error(sim.get(f"/sessions/{a['id'][:-1]}x/belief"), 404, "session_id")
+
+
+def test_scenes_lists_only_the_scenes_a_session_can_load(robot):
+    names = robot.get("/scenes").json()
+    assert "two_rooms" in names  # the --data-dir's and the bundled ones, sorted
+    assert names == sorted(names)
+    assert "apartment" in names and "virtualhome/TestScene1" in names
+    assert "ros/sample_map" not in names  # a ROS map is imported into a scene first
+    assert "<code>virtualhome/TestScene1</code>" in robot.get("/").text
+
+
+def test_simulate_takes_a_scene_name():
+    assert ServiceConfig(simulate=Path("apartment")).simulate.name == "apartment.yaml"

@@ -4,7 +4,8 @@ Each module in :data:`SUBCOMMAND_MODULES` exposes ``register(subparsers)``, whic
 subcommand(s) and sets ``func`` (``argparse.Namespace -> int``) on each parser. Modules import heavy
 libraries inside ``func`` only, so ``slim-fg --help`` stays fast.
 
-The exit-code contract (:data:`EXIT_CODES`, shown in every ``--help``) is kept here, in one place:
+The exit-code contract (:data:`EXIT_CODES`, shown in ``slim-fg --help``; each subcommand's help
+ends with an example and a one-line summary) is kept here, in one place:
 :func:`main` turns every exception into one line on stderr and its status. Bad input of any kind
 (a :class:`~slim_fg.errors.SlimError`, an ``OSError`` on a path the user named, an undecodable or
 truncated file) is 2; anything else is an internal error, 3, with the traceback only under ``-v``.
@@ -57,6 +58,39 @@ exit status:
   130  interrupted (Ctrl-C or kill); no half-written output file
   141  stdout was closed early (e.g. piped into head); nothing on stderr"""
 
+#: What a subcommand's ``--help`` ends with instead of the whole table (``slim-fg --help``).
+EXIT_CODES_SHORT = (
+    "exit status: 0 done, 1 search not found / bench episodes failed, 2 bad input, "
+    "3 internal error, 130 interrupted, 141 stdout closed (slim-fg --help explains them)"
+)
+
+#: One or two example lines per command, shown at the end of its ``--help``.
+EXAMPLES: dict[str, tuple[str, ...]] = {
+    "kb": ("slim-fg kb show --pair cup table", "slim-fg kb build --out out/my_kb.json"),
+    "kb build": ("slim-fg kb build --out out/my_kb.json",
+                 "slim-fg kb build --sources captions --out out/captions.json"),
+    "kb show": ("slim-fg kb show --pair mug table --json",),
+    "kb eval": ("slim-fg kb eval --scene maps/apartment.yaml --json out/eval.json",),
+    "kb marginals": ("slim-fg kb marginals --target cup --plot out/marginals.png",
+                     "slim-fg kb marginals --target cup --explain desk"),
+    "fg": ("slim-fg fg solve graph.fg --method bp --out out/marginals.json",),
+    "fg solve": ("slim-fg fg solve graph.fg --method bp --out out/marginals.json",),
+    "scene": ("slim-fg scene list", "slim-fg scene check apartment"),
+    "scene import": (
+        "slim-fg scene import maps/ros/sample_map.yaml --format occupancy --out out/my_map.yaml",
+    ),
+    "scene render": ("slim-fg scene render apartment --out out/apartment.png",),
+    "scene check": ("slim-fg scene check virtualhome/TestScene1",),
+    "scene list": ("slim-fg scene list",),
+    "search": (
+        "slim-fg search --scene apartment --target cup --seed 1 --plot out/path.png "
+        "--gif out/beliefs.gif",
+    ),
+    "bench": ("slim-fg bench --trials 6 --jobs 2 --out out/runs/apartment",),
+    "demo": ("slim-fg demo --out demo_out",),
+    "serve": ("slim-fg serve --simulate apartment",),
+}
+
 REPORT_TO = "the slim-fg issue tracker"
 
 #: Commands whose output files are all-or-nothing (:func:`slim_fg.io_utils.all_or_nothing`).
@@ -80,7 +114,6 @@ class _ArgumentParser(argparse.ArgumentParser):
     """argparse parser whose usage errors exit with status 2 (argparse's own convention)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
-        kwargs.setdefault("epilog", EXIT_CODES)
         kwargs.setdefault("formatter_class", _HelpFormatter)
         super().__init__(*args, **kwargs)
 
@@ -94,9 +127,13 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
     """Paragraphs wrap; text with line breaks (the exit-code epilog) keeps them."""
 
     def _fill_text(self, text: str, width: int, indent: str) -> str:
-        if "\n" in text.strip():
-            return "".join(indent + line for line in text.splitlines(keepends=True))
-        return super()._fill_text(text, width, indent)
+        paragraphs = []
+        for paragraph in text.strip("\n").split("\n\n"):
+            if "\n" in paragraph:  # a table or an example: lines kept
+                paragraphs.append("\n".join(indent + line for line in paragraph.splitlines()))
+            else:
+                paragraphs.append(super()._fill_text(paragraph, width, indent))
+        return "\n\n".join(paragraphs)
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         text = action.help or ""
@@ -109,6 +146,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _ArgumentParser(
         prog="slim-fg",
         description="Semantic Linking Maps: commonsense-informed active object search.",
+        epilog=EXIT_CODES,
     )
     parser.add_argument("--version", action="version", version=f"slim-fg {__version__}")
     parser.add_argument(
@@ -127,7 +165,28 @@ def build_parser() -> argparse.ArgumentParser:
                 continue  # subcommand not built yet
             raise
         module.register(subparsers)
+    _add_examples(parser)
     return parser
+
+
+def _add_examples(parser: argparse.ArgumentParser, name: str = "") -> None:
+    """End each subcommand's ``--help`` with its example (:data:`EXAMPLES`) and the one-line
+    exit status; the whole table stays in ``slim-fg --help``. A command's own epilog (``serve``
+    says how a service exits) is kept after the example."""
+    for action in parser._actions:
+        if not isinstance(action, argparse._SubParsersAction):
+            continue
+        for sub_name, sub in action.choices.items():
+            full = f"{name} {sub_name}".strip()
+            lines = [f"  {line}" for line in EXAMPLES.get(full, ())]
+            parts = ["example:\n" + "\n".join(lines)] if lines else []
+            own = sub.epilog or ""
+            if own and not own.startswith("example"):
+                parts.append(own)
+            if "exit status" not in own:
+                parts.append(EXIT_CODES_SHORT)
+            sub.epilog = "\n\n".join(parts) + "\n"
+            _add_examples(sub, full)
 
 
 def _command_name(args: argparse.Namespace) -> str:

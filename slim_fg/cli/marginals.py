@@ -47,7 +47,8 @@ def register(kb_subparsers: Any) -> None:
                    help="only rows of pairs with this entity (as the subject)")
     p.add_argument("--json", dest="json_out", default=None, metavar="OUT",
                    help="write the marginals as JSON keyed by 'subject|object'")
-    p.add_argument("--plot", default=None, metavar="OUT.png", help="write a heatmap PNG")
+    p.add_argument("--plot", default=None, metavar="OUT.png",
+                   help="write a heatmap (format by suffix: .png, .jpg, .pdf, .svg)")
     p.add_argument("--model", choices=("placement", "clamped", "plain"), default=None,
                    help="how the --target's relations are made: placement (default with --target: "
                         "the search's placement model, P(room) x P(support | room)), clamped (the "
@@ -96,12 +97,13 @@ def format_table(marginals: RelationMarginals, target: str | None = None) -> str
 
 def plot_marginals(marginals: RelationMarginals, path: str, target: str | None = None,
                    title: str | None = None) -> None:
-    """Write a heatmap PNG (rows: pairs, columns: relations) with labels and a colour bar."""
+    """Write a heatmap (rows: pairs, columns: relations) with labels and a colour bar, in the
+    format of ``path``'s suffix (:func:`slim_fg.figures.save_figure`)."""
     import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from slim_fg.io_utils import atomic_write
+    from slim_fg.figures import save_figure
     from slim_fg.relation_graph.relations import RELATIONS
 
     rows = marginals.table(target)
@@ -119,8 +121,7 @@ def plot_marginals(marginals: RelationMarginals, path: str, target: str | None =
     ax.set_title(title or f"Relation marginals B(R_ij), KB '{marginals.prior_name}'", fontsize=10)
     fig.colorbar(im, ax=ax, label="marginal belief", fraction=0.05, pad=0.02)
     fig.tight_layout()
-    with atomic_write(path, "wb") as handle:
-        fig.savefig(handle, format="png")
+    save_figure(fig, path, dpi=100, option="--plot")
 
 
 def run_marginals(args: argparse.Namespace) -> int:
@@ -129,6 +130,7 @@ def run_marginals(args: argparse.Namespace) -> int:
 
     from slim_fg import __version__
     from slim_fg.errors import SlimError
+    from slim_fg.figures import figure_format
     from slim_fg.io_utils import atomic_write, check_output_path
     from slim_fg.knowledge_base.store import load_knowledge_base
     from slim_fg.paths import default_kb_path
@@ -138,6 +140,8 @@ def run_marginals(args: argparse.Namespace) -> int:
     for option, path in (("--json", args.json_out), ("--plot", args.plot)):
         if path is not None:
             check_output_path(path, option)
+    if args.plot is not None:
+        figure_format(args.plot, "--plot")
     kb = load_knowledge_base(args.kb)
     phrases = _parse_entities(args.entities)
     try:
@@ -205,4 +209,7 @@ def run_marginals(args: argparse.Namespace) -> int:
             handle.write("\n")
     if args.plot:
         plot_marginals(marginals, args.plot, target)
+    for path, what in ((args.json_out, "the marginals as JSON"), (args.plot, "the heatmap")):
+        if path:  # after every file is in place
+            print(f"wrote {path} ({what})")
     return 0

@@ -5,7 +5,8 @@
     slim-fg search [--scene SCENE] [--target CLASS] [--method M] [--seed S] [--kb KB]
                    [--placement K] [--json OUT] [--plot OUT.png] [--gif OUT.gif]
 
-Defaults: the bundled apartment, the cup, ``ihs-unknown``, seed 0, placement 0. Exit status 0
+SCENE is a file or a bundled scene's name (:func:`slim_fg.scene.catalog.resolve_scene`). Each
+file written is named on stdout (``wrote PATH (...)``). Defaults: the bundled apartment, the cup, ``ihs-unknown``, seed 0, placement 0. Exit status 0
 when the target is found, 1 when the search ends without it, 2 on bad input (checked before the
 episode: the scene, the KB, every option value and every output path).
 """
@@ -30,7 +31,11 @@ def register(subparsers: Any) -> None:
         description="Run one simulated search episode: belief update, GMMs, view poses, utility, "
         "navigate, observe, until the target is found, its belief converges, or time runs out.",
     )
-    parser.add_argument("--scene", default=None, help="scene .yaml (default: maps/apartment.yaml)")
+    parser.add_argument(
+        "--scene", default=None,
+        help="a scene file or a bundled scene's name (slim-fg scene list: apartment, "
+        "kitchen_living, virtualhome/TestScene1, ...; default: apartment)",
+    )
     parser.add_argument(
         "--target", default="cup", help="target class, spaces or underscores (default: cup)"
     )
@@ -55,8 +60,11 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--json", dest="json_out", default=None, help="write the episode as JSON here"
     )
-    parser.add_argument("--plot", default=None, help="write the search path on the map (PNG)")
-    parser.add_argument("--gif", default=None, help="write an animation of the beliefs (GIF)")
+    parser.add_argument(
+        "--plot", default=None,
+        help="write the search path on the map (format by suffix: .png, .jpg, .pdf, .svg)",
+    )
+    parser.add_argument("--gif", default=None, help="write an animation of the beliefs (.gif)")
     parser.add_argument("--oracle", action="store_true", help="also compute the oracle path length")
     parser.add_argument(
         "--variant",
@@ -70,6 +78,7 @@ def register(subparsers: Any) -> None:
 
 def _cmd_search(args: argparse.Namespace) -> int:
     from slim_fg.errors import SlimError
+    from slim_fg.figures import check_gif_path, figure_format
     from slim_fg.io_utils import atomic_write, check_output_path, finite_or_null
     from slim_fg.paths import default_scene_path
     from slim_fg.search.episode import (
@@ -85,6 +94,10 @@ def _cmd_search(args: argparse.Namespace) -> int:
     for option, path in (("--json", args.json_out), ("--plot", args.plot), ("--gif", args.gif)):
         if path is not None:
             check_output_path(path, option)
+    if args.plot is not None:
+        figure_format(args.plot, "--plot")
+    if args.gif is not None:
+        check_gif_path(args.gif, "--gif")
     method = get_method(args.method)
     scene_path = args.scene if args.scene is not None else str(default_scene_path())
     config = episode_config(
@@ -133,19 +146,25 @@ def _cmd_search(args: argparse.Namespace) -> int:
             else ""
         )
     )
+    wrote: list[str] = []
     if args.json_out:
         data = {"scene": scene_path, **{k: v for k, v in log.to_json().items() if k != "scene"}}
         data["scene_name"] = scene.name
         with atomic_write(args.json_out) as handle:
             json.dump(finite_or_null(data), handle, indent=1, allow_nan=False)  # inf: null
             handle.write("\n")
+        wrote.append(f"wrote {args.json_out} (the episode as JSON)")
     if args.plot:
         from slim_fg.search.plots import plot_search
 
         plot_search(scene, log, args.plot)
+        wrote.append(f"wrote {args.plot} (the path and view poses on the map)")
     if args.gif:
         from slim_fg.search.plots import animate_search
 
         animate_search(scene, log, args.gif)
+        wrote.append(f"wrote {args.gif} (the beliefs, one frame per observation)")
+    if wrote:  # after every file is in place: a failed write prints no "wrote"
+        print("\n".join(wrote))
     sys.stdout.flush()
     return 0 if log.success else 1

@@ -5,6 +5,8 @@
     slim-fg serve [--host HOST] [--port PORT] [--token TOKEN] [--data-dir DIR]
                   [--simulate SCENE] [--idle-timeout S] [--max-sessions N]
 
+    slim-fg serve --simulate apartment     # a bundled scene by name, or a scene file
+
 Binds 127.0.0.1:8765 by default. A non-loopback ``--host`` needs a token (``--token`` or the
 environment variable ``SLIM_FG_TOKEN``). Exit status 0 when stopped (Ctrl-C, SIGTERM), 2 on bad
 input (a non-loopback host without a token, a missing --simulate scene or --data-dir, a port
@@ -55,7 +57,8 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--simulate", default=None, metavar="SCENE",
-        help="scene file whose simulated detector serves sessions created with simulate=true",
+        help="scene (a file, or a name: slim-fg scene list) whose simulated detector serves "
+        "sessions created with simulate=true",
     )
     parser.add_argument(
         "--idle-timeout", type=float, default=900.0, metavar="S",
@@ -90,12 +93,15 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
     if not 0 <= args.port <= 65535:
         raise SlimError(f"--port must be in 0..65535, got {args.port}")
+    from slim_fg.scene.catalog import resolve_scene
+
     token = args.token if args.token is not None else os.environ.get(TOKEN_ENV) or None
+    simulate = resolve_scene(args.simulate) if args.simulate is not None else None
     config = ServiceConfig(
         host=args.host,
         token=token,
         data_dir=Path(args.data_dir) if args.data_dir is not None else None,
-        simulate=Path(args.simulate) if args.simulate is not None else None,
+        simulate=simulate,
         idle_timeout_s=args.idle_timeout,
         max_sessions=args.max_sessions,
         max_body_bytes=args.max_body_bytes,

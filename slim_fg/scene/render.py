@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from slim_fg.io_utils import atomic_write
+from slim_fg.figures import save_figure
 from slim_fg.scene.model import Box, Scene, points_in_polygon
 
 #: Final label positions by label key (``room:ID``, ``object:ID``, ``target:ID:K``, ``start``,
@@ -108,13 +108,10 @@ def render_scene(
     ax.set_title(title if title is not None else f"{scene.name}  ({scene.source})", fontsize=9)
     add_legend(ax, scene_legend_entries(scene, show_placements=show_placements,
                                         leaders=bool(labels.leaders)))
-    target = Path(out)
     try:
-        with atomic_write(target, "wb") as handle:
-            fig.savefig(handle, format="png", dpi=dpi, bbox_inches="tight", pad_inches=0.1)
+        return save_figure(fig, out, dpi=dpi, bbox_inches="tight", pad_inches=0.1)
     finally:
         plt.close(fig)
-    return target
 
 
 def draw_scene(

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from slim_fg.figures import save_figure
 from slim_fg.io_utils import atomic_write
 from slim_fg.scene.model import Scene
 from slim_fg.scene.render import (
@@ -100,13 +101,13 @@ def _figure(
 
 
 def _save(fig: Any, out: str | Path, dpi: int) -> Path:
+    """Write ``fig`` in the format of ``out``'s suffix (:func:`slim_fg.figures.save_figure`)."""
     import matplotlib.pyplot as plt
 
-    path = Path(out)
-    with atomic_write(path, "wb") as handle:
-        fig.savefig(handle, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    try:
+        return save_figure(fig, out, dpi=dpi, option="--plot", bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
 def _densify(xy: NDArray[np.float64], step: float) -> NDArray[np.float64]:

@@ -349,6 +349,12 @@ def create_app(
             simulate=str(cfg.simulate.name) if cfg.simulate is not None else None,
         )
 
+    @api.get("/scenes", response_model=list[str], tags=["service"])
+    def scenes() -> list[str]:
+        """The scene names ``POST /sessions`` accepts (``--data-dir`` ones, then the bundled
+        ones); scene files only: a ROS map becomes a scene by ``slim-fg scene import``."""
+        return cfg.scene_names()
+
     @api.get("/", response_class=HTMLResponse, include_in_schema=False)
     def index(request: Request) -> HTMLResponse:
         """The open sessions, each linked to its live page; when none, how to start one."""
@@ -365,6 +371,7 @@ def create_app(
         page = pages.index_page(
             rows, base_url=str(request.base_url), token_query=_token_query(request),
             simulate=str(cfg.simulate.name) if cfg.simulate is not None else None,
+            scenes=cfg.scene_names(),
         )
         return HTMLResponse(page, headers={"Cache-Control": "no-store"})
 

@@ -51,7 +51,9 @@ class ServiceConfig:
     token : shared secret every request but ``/health``, the page and its assets must carry
         (``Authorization: Bearer TOKEN`` or ``?token=TOKEN``); None: no check (loopback only).
     data_dir : extra folder of scenes (``maps/``) and knowledge bases (``kb/``), searched first.
-    simulate : scene file whose simulated detector serves ``simulate: true`` sessions.
+    simulate : scene file (or a scene name, resolved by
+        :func:`slim_fg.scene.catalog.resolve_scene`) whose simulated detector serves
+        ``simulate: true`` sessions.
     idle_timeout_s : a session unused this long is deleted [s].
     max_sessions : sessions open at once.
     max_body_bytes : largest request body [bytes].
@@ -85,7 +87,10 @@ class ServiceConfig:
         if self.data_dir is not None and not Path(self.data_dir).is_dir():
             raise SlimError(f"--data-dir {self.data_dir}: not a folder")
         if self.simulate is not None and not Path(self.simulate).is_file():
-            raise SlimError(f"--simulate {self.simulate}: scene file not found")
+            from slim_fg.scene.catalog import resolve_scene
+
+            # a name (``apartment``) becomes its file; a miss raises the one message of a miss
+            object.__setattr__(self, "simulate", resolve_scene(self.simulate))
 
     # --- names -------------------------------------------------------------------------------
     def scene_roots(self) -> list[Path]:
@@ -100,9 +105,21 @@ class ServiceConfig:
         extra = [Path(self.data_dir) / "kb"] if self.data_dir is not None else []
         return [*extra, knowledge_dir() / "kb"]
 
+    def scene_names(self) -> list[str]:
+        """The scenes a session may name: scene files only (a ROS map is imported first)."""
+        from slim_fg.scene.catalog import scene_names
+
+        return list(scene_names(self.scene_roots()))
+
     def resolve_scene(self, name: str, field: str = "scene") -> Path:
-        """The scene file called ``name`` (``apartment``, ``virtualhome/TestScene1``)."""
-        return _resolve(name, self.scene_roots(), (".yaml", ".yml", ".yaml.gz"), field, "scene")
+        """The scene file called ``name`` (``apartment``, ``virtualhome/TestScene1``): a name
+        only, never a path (:func:`slim_fg.scene.catalog.find_scene`)."""
+        from slim_fg.scene.catalog import find_scene, missing_scene_message
+
+        found = find_scene(name, self.scene_roots())
+        if found is None:
+            raise ServiceInputError(field, missing_scene_message(name, self.scene_names()))
+        return found
 
     def resolve_kb(self, name: str, field: str = "kb") -> Path:
         """The knowledge base called ``name`` (``default``, ``captions``)."""

@@ -60,11 +60,17 @@ def missing_session_page(session_id: str, idle_timeout_s: float, token_query: st
 
 
 def index_page(
-    rows: list[dict[str, Any]], *, base_url: str, token_query: str, simulate: str | None
+    rows: list[dict[str, Any]],
+    *,
+    base_url: str,
+    token_query: str,
+    simulate: str | None,
+    scenes: list[str] | None = None,
 ) -> str:
     """``GET /``: the open sessions with links to their pages; when there are none, how to
     start one. ``rows``: ``id``, ``scene``, ``target``, ``method``, ``seed``, ``simulated``,
-    ``observations``, ``found``, ``started`` (epoch s), ``idle_s``."""
+    ``observations``, ``found``, ``started`` (epoch s), ``idle_s``; ``scenes``: the scene names
+    a session may use (``GET /scenes``)."""
     base = base_url.rstrip("/")
     if simulate is not None:
         body = '{"target": "coffee machine", "simulate": true}'
@@ -84,6 +90,15 @@ def index_page(
         "<p>Create a session with <code>POST /sessions</code> (the API is described at "
         f'<a href="/docs">/docs</a>, its schema at <a href="/openapi.json">/openapi.json</a>), '
         f"for example</p><pre>{html.escape(curl)}</pre>{hint}"
+        + (
+            "<p>Scenes this server loads by name (<code>\"scene\"</code>; "
+            '<a href="/scenes">/scenes</a>): '
+            + ", ".join(f"<code>{html.escape(n)}</code>" for n in scenes)
+            + "</p>"
+            if scenes
+            else ""
+        )
+        +
         "<p>then reload this page: each session links to its live page.</p>"
     )
     if not rows:
