@@ -14,6 +14,7 @@ from slim_fg.errors import KnowledgeBaseError
 from slim_fg.knowledge_base import build as build_module
 from slim_fg.knowledge_base import (
     build_knowledge_base,
+    bundled_corpora,
     load_knowledge_base,
     save_knowledge_base,
 )
@@ -59,8 +60,9 @@ def test_default_kb_is_complete_and_inverse() -> None:
     np.testing.assert_array_equal(dist.transpose(1, 0, 2), invert_distribution(dist))
     np.testing.assert_array_equal(kb.distribution("Couch", "TV"), invert_distribution(kb.distribution("tv", "sofa")))
     assert kb.vocabulary.canonical("coffee maker") == "coffee machine"
-    # 3 caption files, ConceptNet, the two ProcTHOR files and Housekeep (all bundled sources)
-    assert len(kb.provenance["corpora"]) == 7
+    # 3 caption files, ConceptNet, the two ProcTHOR files, Housekeep, AI2-THOR's placements,
+    # BEHAVIOR-1K's counts and the ProcTHOR probe homes' counts (all bundled sources)
+    assert len(kb.provenance["corpora"]) == len(bundled_corpora()) >= 9
     with pytest.raises(KnowledgeBaseError, match="same class"):
         kb.distribution("mug", "cup")
 
@@ -106,7 +108,7 @@ def test_cli_show_pair_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert out.count("\n") == 1
     # "sources": each source's own counts and share (issue 11), after the merged numbers
     assert list(record) == ["subject", "object", "frequencies", "counts", "support", "sources"]
-    assert set(record["sources"]) == {"captions", "conceptnet", "procthor", "housekeep"}
+    assert {"captions", "conceptnet", "procthor", "housekeep", "ithor", "bddl"} <= set(record["sources"])
     assert record["subject"] == "cup" and record["object"] == "table"
     assert list(record["frequencies"]) == list(RELATIONS)
     kb = load_knowledge_base()
@@ -221,7 +223,7 @@ def test_kb_name_comes_from_its_sources_not_its_path(tmp_path: Path) -> None:
     assert default_kb_name(bundled_corpora(("captions",))) == "captions"
     assert default_kb_name(bundled_corpora(("captions", "procthor"))) == "captions+procthor"
     mixed = SourceWeights({"procthor": 1, "captions": 1, "conceptnet": 0.5})  # housekeep unlisted: 1
-    assert default_kb_name(bundled_corpora(), mixed) == (
+    assert default_kb_name(bundled_corpora(("captions", "conceptnet", "procthor", "housekeep")), mixed) == (
         "captions+conceptnet+procthor+housekeep weights captions=1,conceptnet=0.5,procthor=1,housekeep=1"
     )
     no_housekeep = SourceWeights({"procthor": 1, "captions": 1, "conceptnet": 0.5, "housekeep": 0})

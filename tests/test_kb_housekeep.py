@@ -128,7 +128,7 @@ def test_fewer_votes_than_annotators_are_not_judged(tmp_path: Path) -> None:
 
 def test_cli_build_reports_unmapped(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "k.json"
-    assert main(["kb", "build", str(TINY), "--format", "housekeep", "--out", str(out)]) == 0
+    assert main(["-v", "kb", "build", str(TINY), "--format", "housekeep", "--out", str(out)]) == 0
     err = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
     assert len(err) == 1
     assert err[0].startswith("slim-fg kb build: housekeep_tiny.csv: 3 name(s) without a vocabulary class")
@@ -305,7 +305,7 @@ def test_splits() -> None:
 def test_show_notes(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["kb", "show", "--pair", "cup", "desk"]) == 0
     out = capsys.readouterr().out
-    assert "notes: conceptnet and housekeep weight 0: listed for reference, not counted" in out
+    assert "notes: bddl and conceptnet and housekeep and ithor weight 0: listed for reference, not counted" in out
     assert "fractional counts: a count is the sum of weight x source count (procthor 0.5)" in out
     assert "Housekeep counts votes / 10" in out
     assert "housekeep also holds conditional votes" in out

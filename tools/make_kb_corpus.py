@@ -6,7 +6,10 @@ Every caption is kept (nothing is filtered, so corpus-level denominators such as
 stay exact); only the captions are kept from each file (image ids and URLs are dropped), one per
 line, whitespace collapsed. ConceptNet edges are copied as they are. Housekeep's
 ``placements.csv`` is gzipped byte for byte into ``knowledge/corpus/housekeep/`` with its
-``splits.yaml`` and ``LICENSE`` copied beside it unmodified. Output files are gzip with a
+``splits.yaml`` and ``LICENSE`` copied beside it unmodified; so is AI2-THOR's
+``ithor/placements.csv`` (into ``knowledge/corpus/ithor/``, with its Apache-2.0 ``LICENSE``).
+(BEHAVIOR-1K's counts come from ``tools/make_bddl_counts.py``, the ProcTHOR probe homes' from
+``tools/make_home_counts.py``.) Output files are gzip with a
 zero timestamp and no stored file name, so the bytes are reproducible. SOURCE.md's checksums
 must be updated by hand if the output changes.
 """
@@ -35,6 +38,9 @@ FILES = (
 #: Housekeep (Kant et al., ECCV 2022, MIT): the CSV gzipped unchanged, the others copied.
 HOUSEKEEP = ("housekeep/placements.csv", "housekeep/placements.csv.gz")
 HOUSEKEEP_COPIES = ("housekeep/splits.yaml", "housekeep/LICENSE")
+#: AI2-THOR's hand-built scenes (Allen Institute for AI, Apache-2.0): gzipped unchanged.
+ITHOR = ("ithor/placements.csv", "ithor/placements.csv.gz")
+ITHOR_COPIES = ("ithor/LICENSE",)
 
 
 def _write_gzip(path: Path, text: str) -> None:
@@ -62,15 +68,15 @@ def main(argv: list[str]) -> int:
         digest = hashlib.sha256((out_dir / target).read_bytes()).hexdigest()
         src_digest = hashlib.sha256(src.read_bytes()).hexdigest()
         sys.stdout.write(f"{target}: {n} records, sha256 {digest} (source sha256 {src_digest})\n")
-    source, target = HOUSEKEEP
-    raw = (shared / source).read_bytes()
-    (out_dir / target).parent.mkdir(parents=True, exist_ok=True)
-    _write_gzip(out_dir / target, raw.decode("utf-8"))
-    digest = hashlib.sha256((out_dir / target).read_bytes()).hexdigest()
-    n = raw.count(b"\n") - 1
-    sys.stdout.write(f"{target}: {n} rows, sha256 {digest} (source sha256 {hashlib.sha256(raw).hexdigest()})\n")
-    for name in HOUSEKEEP_COPIES:
-        shutil.copyfile(shared / name, out_dir / name)
+    for (source, target), copies in ((HOUSEKEEP, HOUSEKEEP_COPIES), (ITHOR, ITHOR_COPIES)):
+        raw = (shared / source).read_bytes()
+        (out_dir / target).parent.mkdir(parents=True, exist_ok=True)
+        _write_gzip(out_dir / target, raw.decode("utf-8"))
+        digest = hashlib.sha256((out_dir / target).read_bytes()).hexdigest()
+        n = raw.count(b"\n") - 1
+        sys.stdout.write(f"{target}: {n} rows, sha256 {digest} (source sha256 {hashlib.sha256(raw).hexdigest()})\n")
+        for name in copies:
+            shutil.copyfile(shared / name, out_dir / name)
     return 0
 
 

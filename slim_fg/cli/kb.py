@@ -41,7 +41,8 @@ def register(subparsers: Any) -> None:
     build.add_argument("corpus", nargs="*", metavar="CORPUS", help="corpus files (.gz is fine)")
     build.add_argument(
         "--format",
-        choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor", "housekeep"),
+        choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor", "housekeep",
+                 "ithor", "bddl", "home-counts", "scene"),
         default=None,
         help="corpus format (default: detected from each file)",
     )
@@ -60,7 +61,8 @@ def register(subparsers: Any) -> None:
         "--sources",
         default=None,
         metavar="S,S",
-        help="only corpora of these sources (captions, query-counts, conceptnet, procthor, housekeep); "
+        help="only corpora of these sources (captions, query-counts, conceptnet, procthor, housekeep, "
+        "ithor, bddl, homes); "
         "e.g. --sources captions for the caption-only KB",
     )
     build.add_argument(
@@ -196,6 +198,8 @@ def _build(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     save_knowledge_base(kb, out)
+    verbose = bool(getattr(args, "verbose", False))
+    n_unmapped = 0
     for info in kb.provenance["corpora"]:
         if info["lines_skipped"]:
             print(
@@ -204,7 +208,8 @@ def _build(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
         unmapped = info.get("unmapped")
-        if unmapped:
+        n_unmapped += len(unmapped or ())
+        if unmapped and verbose:
             top = sorted(unmapped.items(), key=lambda kv: (-kv[1], kv[0]))
             if info["format"] == "housekeep":
                 what = (f"{len(unmapped)} name(s) without a vocabulary class "
@@ -218,9 +223,12 @@ def _build(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
     n = len(kb.classes)
+    hint = ""
+    if n_unmapped and not verbose:
+        hint = f"; {n_unmapped} name(s) without a vocabulary class not used (slim-fg -v kb build lists them)"
     print(
         f"wrote {out}: {n} classes, {n * (n - 1) // 2} pairs, "
-        f"{kb.provenance['captions']} records from {len(corpora)} corpus file(s)"
+        f"{kb.provenance['captions']} records from {len(corpora)} corpus file(s){hint}"
     )
     return 0
 

@@ -48,6 +48,7 @@ from slim_fg.knowledge_base.housekeep import (
     load_housekeep_mapping,
     mine_housekeep,
 )
+from slim_fg.knowledge_base.placement_counts import COUNT_SOURCES, mine_counts
 from slim_fg.knowledge_base.procthor import load_procthor_mapping, mine_placements
 from slim_fg.knowledge_base.relation_counts import (
     KnowledgeConfig,
@@ -79,8 +80,9 @@ def bundled_corpus_dir() -> Path:
 
 def bundled_corpora(sources: Sequence[str] | None = None) -> list[Path]:
     """The bundled corpus files: ``knowledge/corpus/*.gz``, ``knowledge/corpus/procthor/*.json``,
-    then ``knowledge/corpus/housekeep/*.csv.gz``, each group sorted by name; with ``sources``,
-    only the files of those sources.
+    ``knowledge/corpus/housekeep/*.csv.gz``, then the placement counts ``ithor/*.csv.gz``,
+    ``bddl/*.csv`` and ``homes/*.csv``, each group sorted by name; with ``sources``, only the
+    files of those sources.
 
     Raises
     ------
@@ -93,6 +95,8 @@ def bundled_corpora(sources: Sequence[str] | None = None) -> list[Path]:
         files = sorted(p for p in folder.glob("*.gz") if p.is_file())
         files += sorted(p for p in (folder / "procthor").glob("*.json") if p.is_file())
         files += sorted(p for p in (folder / "housekeep").glob("*.csv.gz") if p.is_file())
+        for sub, pattern in (("ithor", "*.csv.gz"), ("bddl", "*.csv"), ("homes", "*.csv")):
+            files += sorted(p for p in (folder / sub).glob(pattern) if p.is_file())
     if sources is not None:
         files = [p for p in files if SOURCE_OF_FORMAT[detect_format(p)] in sources]
     if not files:
@@ -208,6 +212,11 @@ def _mine_reader(
         if reader.stats.records == 0:
             raise reader.empty_error()
         return total
+    if kind == "counts":
+        records = list(reader.records())
+        if progress is not None:
+            progress(len(records))
+        return mine_counts(vocabulary, reader.format, records)
     if kind == "votes":
         # One whole file at once: "support In room" counts each listed pair once.
         records = list(reader.records())
@@ -309,7 +318,15 @@ def build_knowledge_base(
     try:
         if jobs > 1:
             pool = guarded_pool(jobs, _init_worker, (matcher, vocab), _mp_context())
+        seen: dict[str, str] = {}
         for reader in readers:
+            digest = file_sha256(reader.path)
+            if digest in seen:  # the same bytes twice: one source's evidence, counted once
+                corpus_info.append({"file": reader.path.name, "format": reader.format, "sha256": digest,
+                                    "lines_read": 0, "lines_skipped": 0, "records": 0,
+                                    "duplicate_of": seen[digest]})
+                continue
+            seen[digest] = reader.path.name
             try:
                 mined = _mine_reader(reader, matcher, vocab, pool, jobs, progress, housekeep_plausible)
             except BrokenProcessPool as exc:
@@ -320,14 +337,14 @@ def build_knowledge_base(
             info: dict[str, Any] = {
                 "file": reader.path.name,
                 "format": reader.format,
-                "sha256": file_sha256(reader.path),
+                "sha256": digest,
                 "lines_read": reader.stats.lines_read,
                 "lines_skipped": reader.stats.lines_skipped,
                 "records": reader.stats.records,
             }
             if reader.kind == "votes":
                 info["plausible"] = housekeep_plausible
-            if reader.kind in ("placements", "votes"):
+            if reader.kind in ("placements", "votes", "counts"):
                 info["unmapped"] = {k: _plain(v) for k, v in sorted(mined.unmapped.items())}
             corpus_info.append(info)
     except BaseException:
@@ -351,6 +368,9 @@ def build_knowledge_base(
     }
     k = len(vocab)
     source_counts = {s: _source_relation_counts(per_source[s], k) for s in sorted(per_source)}
+    for s in COUNT_SOURCES:  # placement counts: judged = the (object, room)'s total placements
+        if s in per_source:
+            _fill_judged(per_source[s])
     room_support = {
         s: _room_support_votes(per_source[s], k) for s in sorted(per_source) if per_source[s].room_support_judged
     }
@@ -369,6 +389,18 @@ def build_knowledge_base(
         source_counts=source_counts,
         room_support=room_support,
     )
+
+
+def _fill_judged(mined: MinedCounts) -> None:
+    """For a placement-count source: ``judged[o, r, s]`` = all placements of o in rooms of class
+    r (so plausible / judged is the share on s), for every s that holds some."""
+    totals: dict[tuple[int, int], float] = {}
+    for (o, r, _), n in mined.room_support_plausible.items():
+        totals[(o, r)] = totals.get((o, r), 0.0) + n
+    mined.room_support_judged.clear()
+    for (o, r, s), n in mined.room_support_plausible.items():
+        if n > 0:
+            mined.room_support_judged[(o, r, s)] = totals[(o, r)]  # type: ignore[assignment]
 
 
 def _room_support_votes(mined: MinedCounts, k: int) -> RoomSupportVotes:

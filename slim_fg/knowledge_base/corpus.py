@@ -17,6 +17,9 @@ stream of records, in file order, of one of these kinds (:data:`FORMAT_KIND`):
 ``"votes"``
     :class:`~slim_fg.knowledge_base.housekeep.HousekeepRecord` s of a Housekeep placements CSV
     (object, room, receptacle and the annotators' votes; checked whole when the reader is opened).
+``"counts"``
+    :class:`~slim_fg.knowledge_base.placement_counts.CountRecord` s: placements counted in homes
+    (AI2-THOR's scenes, BEHAVIOR-1K's activities, scene files; checked whole when opened).
 
 Bad input raises :class:`~slim_fg.errors.CorpusError` naming ``file`` or ``file:line``: an
 unreadable, binary, corrupt-gzip or empty file always; a malformed line unless
@@ -39,6 +42,12 @@ from typing import IO, Any, Literal
 from slim_fg import io_utils
 from slim_fg.errors import CorpusError
 from slim_fg.knowledge_base.housekeep import HousekeepRecord, looks_like_housekeep, read_housekeep
+from slim_fg.knowledge_base.placement_counts import (
+    CountRecord,
+    looks_like_counts,
+    read_counts,
+    scene_records,
+)
 from slim_fg.knowledge_base.procthor import (
     MAX_COUNT,
     PlacementRecord,
@@ -47,11 +56,12 @@ from slim_fg.knowledge_base.procthor import (
     parse_procthor_file,
 )
 
-CorpusKind = Literal["captions", "query-counts", "conceptnet", "placements", "votes"]
+CorpusKind = Literal["captions", "query-counts", "conceptnet", "placements", "votes", "counts"]
 
 #: Every format name accepted by ``--format``.
 CORPUS_FORMATS: tuple[str, ...] = (
     "coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor", "housekeep",
+    "ithor", "bddl", "home-counts", "scene",
 )
 
 #: What kind of records each format yields.
@@ -64,6 +74,10 @@ FORMAT_KIND: dict[str, CorpusKind] = {
     "conceptnet": "conceptnet",
     "procthor": "placements",
     "housekeep": "votes",
+    "ithor": "counts",
+    "bddl": "counts",
+    "home-counts": "counts",
+    "scene": "counts",
 }
 
 #: Column names tried, in order, when a CSV corpus is read without ``text_column``.
@@ -202,11 +216,16 @@ def detect_format(path: str | Path, text_column: str | None = None) -> str:
     suffix = _stem_suffix(path)
     if looks_like_procthor(stripped):
         return "procthor"
+    if suffix in (".yaml", ".yml"):
+        return "scene"
     if suffix == ".json" or stripped[:1] in ("{", "["):
         return "coco-json"
     first = stripped.splitlines()[0] if stripped else ""
     if text_column is None and looks_like_housekeep(first):
         return "housekeep"
+    counts_format = looks_like_counts(first) if text_column is None else None
+    if counts_format is not None:
+        return counts_format
     fields = first.split("\t")
     if len(fields) == 3 and fields[0].startswith("/c/") and fields[1].startswith("/c/"):
         return "conceptnet"
@@ -278,6 +297,11 @@ class CorpusReader:
         self._votes: list[HousekeepRecord] = (
             read_housekeep(self.path, self._lines(), self._bad) if self.format == "housekeep" else []
         )
+        self._counts: list[CountRecord] = []
+        if self.format == "scene":
+            self._counts = scene_records(self.path)
+        elif self.kind == "counts":
+            self._counts = read_counts(self.path, self.format, self._lines())
 
     # ----------------------------------------------------------------- helpers
     def _bad(self, where: str, reason: str) -> None:
@@ -338,6 +362,10 @@ class CorpusReader:
             "conceptnet": self._conceptnet,
             "procthor": self._procthor,
             "housekeep": self._housekeep,
+            "ithor": self._count_records,
+            "bddl": self._count_records,
+            "home-counts": self._count_records,
+            "scene": self._count_records,
         }[self.format]
         for record in reader():
             self.stats.records += 1
@@ -414,6 +442,7 @@ class CorpusReader:
             "conceptnet": "edges",
             "placements": "placement counts",
             "votes": "placement judgements",
+            "counts": "placement counts",
         }
         return CorpusError(
             f"{self.path}: empty corpus: no {what[self.kind]} found "
@@ -479,6 +508,9 @@ class CorpusReader:
 
     def _housekeep(self) -> Iterator[HousekeepRecord]:
         yield from self._votes
+
+    def _count_records(self) -> Iterator[CountRecord]:
+        yield from self._counts
 
     def _coco_json(self) -> Iterator[str]:
         raw = self._read_all()

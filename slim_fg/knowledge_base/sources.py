@@ -18,7 +18,9 @@ from dataclasses import dataclass, field
 from slim_fg.errors import KnowledgeBaseError
 
 #: Every source name, in the order sources are reported.
-SOURCES: tuple[str, ...] = ("captions", "query-counts", "conceptnet", "procthor", "housekeep")
+SOURCES: tuple[str, ...] = (
+    "captions", "query-counts", "conceptnet", "procthor", "housekeep", "ithor", "bddl", "homes",
+)
 
 #: The source of each corpus format.
 SOURCE_OF_FORMAT: dict[str, str] = {
@@ -30,6 +32,10 @@ SOURCE_OF_FORMAT: dict[str, str] = {
     "conceptnet": "conceptnet",
     "procthor": "procthor",
     "housekeep": "housekeep",
+    "ithor": "ithor",
+    "bddl": "bddl",
+    "home-counts": "homes",
+    "scene": "homes",
 }
 
 
@@ -105,8 +111,13 @@ def parse_sources(text: str) -> tuple[str, ...]:
 #: tools/choose_kb_weights.py; docs/knowledge_base.md), never on a scene file. Housekeep weighs
 #: 0 until its weight is chosen on held-out data (its train objects): its pairwise counts are
 #: kept per source for reference, and its conditional table (``KnowledgeBase.room_support``),
-#: which no weight scales, is in the KB all the same.
-DEFAULT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.0, "housekeep": 0.0, "procthor": 0.5})
+#: which no weight scales, is in the KB all the same. The placement counts of homes (``ithor``,
+#: ``bddl``, ``homes``) weigh 0 in the pairwise distribution (F_CS, the landmarks' relation
+#: graph): they enter the placement model (its own source weights, PlacementModelConfig), which
+#: is where "where does the object stand" is answered; so the KB's pairs stay those of issue 21.
+DEFAULT_WEIGHTS = SourceWeights({
+    "bddl": 0.0, "captions": 1.0, "conceptnet": 0.0, "homes": 0.0, "housekeep": 0.0, "ithor": 0.0, "procthor": 0.5,
+})
 #: The weights of the first combined default KB (chosen on the apartment only), for comparisons.
 APARTMENT_WEIGHTS = SourceWeights({"captions": 1.0, "conceptnet": 0.5, "procthor": 0.25})
 
