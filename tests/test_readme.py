@@ -102,3 +102,45 @@ def test_readme_names_only_files_that_exist():
         and not n.startswith(("/", "OUT/"))  # "tests/data/*/README.md"; a benchmark's outputs
     )
     assert missing == []
+
+
+#: A comment that prints figures: ``"name": 0.76`` pairs (the values to two decimals).
+_FIGURE = re.compile(r'"([^"]+)": (-?\d+\.\d+)')
+
+
+def _figure_lines(body: str) -> list[tuple[int, str, dict[str, float]]]:
+    out = []
+    for k, raw in enumerate(body.splitlines()):
+        code, _, comment = raw.partition("#")
+        figures = {name: float(v) for name, v in _FIGURE.findall(comment)}
+        if code.strip() and figures:
+            out.append((k, code.strip(), figures))
+    return out
+
+
+FIGURES = [(line, body) for line, body in PYTHON if _figure_lines(body)]
+
+
+@pytest.mark.parametrize(("line", "body"), FIGURES, ids=[f"README.md:{b[0]}" for b in FIGURES])
+def test_readme_printed_figures_hold(scratch, line, body):
+    """Each commented figure (``expr  # ...: {"kitchen": 0.76, ...}``) is what ``expr`` gives."""
+    lines = body.splitlines()
+    namespace: dict[str, object] = {"__name__": "__readme__"}
+    done = 0
+    for k, code, figures in _figure_lines(body):
+        exec(compile("\n".join(lines[done:k]), f"README.md:{line + done}", "exec"), namespace)
+        done = k + 1
+        value = eval(code, namespace)
+        got = {name: round(float(value[name]), 2) for name in figures}
+        assert got == figures, f"README.md:{line + k + 1}: {code} gives {got}"
+
+
+def test_readme_says_how_to_install_and_names_no_missing_paths():
+    import tomllib
+
+    text = README.read_text(encoding="utf-8")
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert "pip install slim-fg" not in text  # not on PyPI
+    assert "`pip install .`" in text and f"slim_fg-{version}-py3-none-any.whl" in text
+    for doc in (README, ROOT / "maps" / "README.md"):  # a user's clone has no ../shared
+        assert "../shared" not in doc.read_text(encoding="utf-8"), doc
