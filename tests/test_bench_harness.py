@@ -405,7 +405,7 @@ def test_an_unsearchable_episode_is_recorded_not_lost(scene_file, tmp_path):
     (line,) = [
         r for r in (tmp_path / "out" / "table.csv").read_text().splitlines() if r.startswith("tiny")
     ]
-    assert line.endswith(",1,")  # n_unsearchable 1, no planning times
+    assert line.endswith(",1,,0")  # n_unsearchable 1, no planning times, n_no_oracle 0
     # SPL over the one trial with an oracle path: a failure scores 0
     cells = summarize(result.records)
     assert cells[0].spl.mean == 0.0 and cells[0].spl.n == 1 and cells[0].n == 2

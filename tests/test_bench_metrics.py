@@ -143,11 +143,15 @@ def test_table_markdown_layout():
     header = next(line for line in lines if line.startswith("| Target"))
     assert header == "| Target | Metric | UDS | IHS-Unknown |"
     half = T_975_DF2 * 2.0 / math.sqrt(3.0)
-    views_row = f"| Cup | Views | 6.00 [{6 - half:.2f}, {6 + half:.2f}] | **3.00** [3.00, 3.00] |"
+    # the best mean's interval overlaps the other method's: nothing bold (BOLD_RULE)
+    views_row = f"| Cup | Views | 6.00 [{6 - half:.2f}, {6 + half:.2f}] | 3.00 [3.00, 3.00] |"
     assert views_row in lines
-    # times 40, 300, 60: s = 144.68 s, half width 359.4 s (t-intervals are not clipped at 0)
-    assert "|  | Search Time (s) | 133.3 [-226.1, 492.7] | **32.0** [27.0, 37.0] |" in lines
-    assert "|  | Success Rate | 0.67 [0.21, 0.94] | **1.00** [0.44, 1.00] |" in lines
+    # times 40, 300, 60: s = 144.68 s, half width 359.4 s: the t-interval [-226.1, 492.7] is
+    # cut at 0 (a mean time cannot be negative)
+    assert "|  | Search Time (s) | 133.3 [0.0, 492.7] | 32.0 [27.0, 37.0] |" in lines
+    assert "|  | Success Rate | 0.67 [0.21, 0.94] | 1.00 [0.44, 1.00] |" in lines
+    assert "**" not in text
+    assert "Bold: the best mean of a row, only where its 95 % interval lies clear of" in text
     assert "|  | Path / Oracle | 2.33 [0.90, 3.77] | – |" in lines
     # one trial: no interval; a single method in a row is not marked best
     assert "| Laptop | Views | – | 5.00 |" in lines
@@ -216,7 +220,8 @@ def test_spl_mean_interval_and_unsearchable_records_left_out():
     ]
     assert_allclose(spl_values(records), [1.0, 0.0, 0.5])
     cell = summarize_cell(records)
-    expected = mean_interval([1.0, 0.0, 0.5])
+    expected = mean_interval([1.0, 0.0, 0.5], bounds=(0.0, 1.0))
+    assert (expected.low, expected.high) == (0.0, 1.0)  # t-interval [-0.74, 1.74] cut to [0, 1]
     assert cell.spl is not None
     assert (cell.spl.mean, cell.spl.low, cell.spl.high, cell.spl.n) == (
         pytest.approx(0.5),
@@ -257,7 +262,7 @@ def test_tables_show_spl_and_planning(tmp_path):
     ]
     cells = summarize(records)
     lines = markdown_table(cells).splitlines()
-    assert "|  | SPL | 0.75 [-2.43, 3.93] |" in lines
+    assert "|  | SPL | 0.75 [0.00, 1.00] |" in lines  # t-interval [-2.43, 3.93] cut to [0, 1]
     assert "|  | Planning (ms, median) | 20.0 |" in lines
     write_tables(cells, tmp_path)
     with open(tmp_path / "table.csv", newline="") as handle:

@@ -9,7 +9,8 @@ distance travelled by the robot, and search success rate averaged across all tri
   failed ones included (a failed trial counts with the views, time and distance it spent before
   it stopped, e.g. at the 5-minute limit). Interval: Student-t,
   ``mean +- t_{(1+c)/2, n-1} * s / sqrt(n)`` (``scipy.stats.t.interval``), ``s`` the sample
-  standard deviation (ddof 1). Undefined (NaN) for one trial; zero width if all trials agree.
+  standard deviation (ddof 1), cut to the metric's range (:data:`METRIC_RANGES`: no interval
+  below 0 views). Undefined (NaN) for one trial; zero width if all trials agree.
 - **success rate**: successes / trials. Interval: Wilson score interval
   (``scipy.stats.binomtest(k, n).proportion_ci(method="wilson")``), which stays inside [0, 1]
   and is not degenerate at 0 or 1 successes.
@@ -26,6 +27,13 @@ distance travelled by the robot, and search success rate averaged across all tri
   :func:`slim_fg.benchmark.harness.make_record`) or not finite is left out of the SPL mean, as an
   episode without a shortest path is not a navigation episode; ``n_unsearchable`` counts the
   unsearchable ones. Absent when no record has a finite oracle length.
+- **time efficiency** (TE, beyond the paper): per episode ``S * T* / max(T*, T)``, ``T`` the
+  search time, ``T* = oracle_path_length_m / speed + look`` (speed and look time from the
+  record's robot fields, else the defaults 1 m/s and 10 s; :func:`robot_time_model`). Mean and
+  t-interval (cut to [0, 1]) over the trials with a finite oracle length, as SPL; a record
+  without one has TE NaN, counted in ``n_no_oracle`` and named in the table, never a silent 0.
+- **intervals over homes**: :func:`slim_fg.benchmark.intervals.bootstrap_interval`, a percentile bootstrap with a fixed
+  seed (used by :mod:`slim_fg.benchmark.homesets`), cut to the metric's range.
 - **rows**: a cell's target is the record's ``target``, suffixed
   :data:`~slim_fg.benchmark.config.ADDED_SUFFIX` (``"cup (added)"``) for the episodes on added
   placements (``placement_origin: "added"``, ``slim-fg bench --placements all``), which are
@@ -44,9 +52,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from slim_fg.benchmark.config import METHODS, row_target
+from slim_fg.benchmark.intervals import (  # re-exported: they lived here
+    DEFAULT_CONFIDENCE,
+    Interval,
+    mean_interval,
+    wilson_interval,
+)
 
 #: Metrics of a cell, in table order.
 METRICS: tuple[str, ...] = (
@@ -56,6 +69,7 @@ METRICS: tuple[str, ...] = (
     "success_rate",
     "oracle_ratio",
     "spl",
+    "time_efficiency",
     "planning_ms_median",
 )
 
@@ -67,6 +81,7 @@ METRIC_LABELS: Mapping[str, str] = {
     "success_rate": "Success Rate",
     "oracle_ratio": "Path / Oracle",
     "spl": "SPL",
+    "time_efficiency": "Time Efficiency",
     "planning_ms_median": "Planning (ms, median)",
 }
 
@@ -78,96 +93,26 @@ HIGHER_IS_BETTER: Mapping[str, bool] = {
     "success_rate": True,
     "oracle_ratio": False,
     "spl": True,
+    "time_efficiency": True,
     "planning_ms_median": False,
+}
+
+#: The range each metric's value lies in; intervals are cut to it (a mean of counts cannot be
+#: negative, a rate cannot pass 1). Cutting loses no coverage: the true mean lies in the range.
+METRIC_RANGES: Mapping[str, tuple[float, float]] = {
+    "views": (0.0, math.inf),
+    "search_time_s": (0.0, math.inf),
+    "path_length_m": (0.0, math.inf),
+    "success_rate": (0.0, 1.0),
+    "oracle_path_length_m": (0.0, math.inf),
+    "oracle_ratio": (0.0, math.inf),
+    "spl": (0.0, 1.0),
+    "time_efficiency": (0.0, 1.0),
+    "planning_ms_median": (0.0, math.inf),
 }
 
 #: ``termination`` of an episode recorded although no reachable pose can detect its target.
 UNSEARCHABLE = "unsearchable"
-
-DEFAULT_CONFIDENCE = 0.95
-
-
-@dataclass(frozen=True)
-class Interval:
-    """A mean (or proportion) with a two-sided confidence interval.
-
-    Attributes
-    ----------
-    mean : point estimate (for ``planning_ms_median``, the median, with NaN bounds).
-    low, high : interval bounds (NaN where undefined, e.g. a t-interval from one value).
-    n : number of values.
-    confidence : coverage, e.g. 0.95.
-    """
-
-    mean: float
-    low: float
-    high: float
-    n: int
-    confidence: float = DEFAULT_CONFIDENCE
-
-    @property
-    def half_width(self) -> float:
-        """``(high - low) / 2`` (NaN if undefined)."""
-        return 0.5 * (self.high - self.low)
-
-
-def _check_confidence(confidence: float) -> float:
-    value = float(confidence)
-    if not 0.0 < value < 1.0:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
-    return value
-
-
-def mean_interval(values: ArrayLike, confidence: float = DEFAULT_CONFIDENCE) -> Interval:
-    """Mean of ``values`` with its Student-t confidence interval.
-
-    Parameters
-    ----------
-    values : (n,) finite numbers, n >= 1.
-    confidence : coverage in (0, 1).
-
-    Returns
-    -------
-    Interval; ``low == high == mean`` if all values are equal, NaN bounds if ``n == 1``.
-    """
-    from scipy import stats
-
-    confidence = _check_confidence(confidence)
-    data = np.asarray(values, dtype=np.float64).reshape(-1)
-    if data.size == 0:
-        raise ValueError("mean_interval needs at least one value")
-    if not np.all(np.isfinite(data)):
-        raise ValueError(f"mean_interval needs finite values, got {data.tolist()}")
-    mean = float(data.mean())
-    n = int(data.size)
-    if n == 1:
-        return Interval(mean, math.nan, math.nan, n, confidence)
-    sem = float(data.std(ddof=1)) / math.sqrt(n)
-    if sem == 0.0:
-        return Interval(mean, mean, mean, n, confidence)
-    low, high = stats.t.interval(confidence, df=n - 1, loc=mean, scale=sem)
-    return Interval(mean, float(low), float(high), n, confidence)
-
-
-def wilson_interval(successes: int, n: int, confidence: float = DEFAULT_CONFIDENCE) -> Interval:
-    """Success rate ``successes / n`` with its Wilson score interval.
-
-    Parameters
-    ----------
-    successes : 0 <= successes <= n.
-    n : trials, >= 1.
-    confidence : coverage in (0, 1).
-    """
-    from scipy import stats
-
-    confidence = _check_confidence(confidence)
-    if n < 1 or not 0 <= successes <= n:
-        raise ValueError(f"need 0 <= successes <= n and n >= 1, got {successes} of {n}")
-    ci = stats.binomtest(int(successes), int(n)).proportion_ci(
-        confidence_level=confidence, method="wilson"
-    )
-    return Interval(successes / n, float(ci.low), float(ci.high), int(n), confidence)
-
 
 @dataclass(frozen=True)
 class CellSummary:
@@ -183,9 +128,13 @@ class CellSummary:
     oracle_path_length_m : mean oracle path length [m] (None without oracle data).
     oracle_ratio : mean of ``path_length_m / oracle_path_length_m`` (None without oracle data).
     spl : mean SPL over the trials with a finite oracle length (None without any).
+    time_efficiency : mean TE over the trials with a finite oracle length
+        (:func:`time_efficiency_value`); NaN mean (``n == 0``) when none has one, never None.
     planning_ms_median : median planning step time [ms] as an Interval with NaN bounds (``n``:
         the number of steps); None when no record carries ``planning_times_s``.
     n_unsearchable : trials recorded as unsearchable (``termination == "unsearchable"``).
+    n_no_oracle : trials whose record lacks a finite ``oracle_path_length_m`` although they are
+        not unsearchable (older records): TE and SPL are undefined for them.
     """
 
     scene: str
@@ -202,6 +151,8 @@ class CellSummary:
     spl: Interval | None = None
     planning_ms_median: Interval | None = None
     n_unsearchable: int = 0
+    time_efficiency: Interval | None = None
+    n_no_oracle: int = 0
 
     def metric(self, name: str) -> Interval | None:
         """The interval of metric ``name`` (one of :data:`METRICS`)."""
@@ -264,6 +215,80 @@ def spl_values(records: Iterable[Mapping[str, Any]]) -> np.ndarray:
     return np.asarray(values, dtype=np.float64)
 
 
+def robot_time_model(record: Mapping[str, Any]) -> tuple[float, float]:
+    """``(speed [m/s], look [s])`` of the time model behind T* for one record.
+
+    The record's ``robot_max_speed_mps`` and ``robot_observation_time_s`` (the harness copies
+    them from the scene's ``RobotConfig``), each where present and valid, else the defaults of
+    :class:`slim_fg.scene.model.RobotConfig` (1 m/s, 10 s).
+    """
+    from slim_fg.scene.model import RobotConfig
+
+    default = RobotConfig()
+
+    def number(name: str, smallest: float, strict: bool) -> float | None:
+        value = record.get(name)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return None
+        ok = math.isfinite(value) and (value > smallest if strict else value >= smallest)
+        return float(value) if ok else None
+
+    speed = number("robot_max_speed_mps", 0.0, strict=True)
+    look = number("robot_observation_time_s", 0.0, strict=False)
+    return (
+        speed if speed is not None else default.max_speed_mps,
+        look if look is not None else default.observation_time_s,
+    )
+
+
+def time_efficiency_value(
+    success: bool, oracle_m: float, time_s: float, speed_mps: float = 1.0, look_s: float = 10.0
+) -> float:
+    """Time efficiency of one episode: ``S * T* / max(T*, T)``, ``T* = oracle_m / speed_mps +
+    look_s`` (the shortest drive to the nearest detecting pose, then one look).
+
+    Parameters
+    ----------
+    success : whether the episode found the target (``S``).
+    oracle_m : shortest path to a pose that detects the target [m], finite >= 0.
+    time_s : the episode's search time ``T`` [s], finite >= 0.
+    speed_mps : the robot's top speed [m/s], > 0.
+    look_s : time of one look [s], >= 0.
+
+    Returns
+    -------
+    float in [0, 1]; 0 for a failure; 1 for a success with ``T* == T == 0``.
+    """
+    if not (math.isfinite(oracle_m) and oracle_m >= 0.0 and math.isfinite(time_s) and time_s >= 0.0):
+        raise ValueError(
+            f"time_efficiency_value needs a finite oracle [m] and time [s] >= 0, got {oracle_m}, "
+            f"{time_s}"
+        )
+    if not (speed_mps > 0.0 and look_s >= 0.0):
+        raise ValueError(f"need speed > 0 and look >= 0, got {speed_mps} m/s, {look_s} s")
+    if not success:
+        return 0.0
+    best = oracle_m / speed_mps + look_s
+    longest = max(best, time_s)
+    return 1.0 if longest == 0.0 else best / longest
+
+
+def time_efficiency_values(records: Iterable[Mapping[str, Any]]) -> np.ndarray:
+    """(n,) TE of every record (:func:`time_efficiency_value` with :func:`robot_time_model`),
+    NaN where the record has no finite ``oracle_path_length_m`` (never a silent 0)."""
+    values = []
+    for r in records:
+        oracle = _finite_oracle(r)
+        if oracle is None:
+            values.append(math.nan)
+            continue
+        speed, look = robot_time_model(r)
+        values.append(
+            time_efficiency_value(bool(r["success"]), oracle, float(r["search_time_s"]), speed, look)
+        )
+    return np.asarray(values, dtype=np.float64)
+
+
 def planning_median_ms(records: Iterable[Mapping[str, Any]]) -> Interval | None:
     """Median planning step time [ms] over every ``planning_times_s`` entry of ``records``.
 
@@ -303,21 +328,34 @@ def summarize_cell(
     oracle = [v for r in records if (v := _finite_oracle(r)) is not None]
     ratios = oracle_ratios(records)
     spl = spl_values(records)
+    te = time_efficiency_values(records)
+    te = te[np.isfinite(te)]
+    unsearchable = sum(r.get("termination") == UNSEARCHABLE for r in records)
+
+    def interval(values: Any, metric: str) -> Interval:
+        return mean_interval(values, confidence, METRIC_RANGES[metric])
+
     return CellSummary(
         scene=str(cell[0]),
         target=str(cell[1]),
         method=str(cell[2]),
         n=len(records),
         n_success=successes,
-        views=mean_interval([r["views"] for r in records], confidence),
-        search_time_s=mean_interval([r["search_time_s"] for r in records], confidence),
-        path_length_m=mean_interval([r["path_length_m"] for r in records], confidence),
+        views=interval([r["views"] for r in records], "views"),
+        search_time_s=interval([r["search_time_s"] for r in records], "search_time_s"),
+        path_length_m=interval([r["path_length_m"] for r in records], "path_length_m"),
         success_rate=wilson_interval(successes, len(records), confidence),
-        oracle_path_length_m=mean_interval(oracle, confidence) if oracle else None,
-        oracle_ratio=mean_interval(ratios, confidence) if ratios.size else None,
-        spl=mean_interval(spl, confidence) if spl.size else None,
+        oracle_path_length_m=interval(oracle, "oracle_path_length_m") if oracle else None,
+        oracle_ratio=interval(ratios, "oracle_ratio") if ratios.size else None,
+        spl=interval(spl, "spl") if spl.size else None,
         planning_ms_median=planning_median_ms(records),
-        n_unsearchable=sum(r.get("termination") == UNSEARCHABLE for r in records),
+        n_unsearchable=unsearchable,
+        time_efficiency=(
+            interval(te, "time_efficiency")
+            if te.size
+            else Interval(math.nan, math.nan, math.nan, 0, confidence)
+        ),
+        n_no_oracle=len(records) - len(oracle) - unsearchable,
     )
 
 
