@@ -342,6 +342,8 @@ def test_bad_observations_and_queries_answer_422(sim):
     for pose, message in bad_poses:
         assert message in _error(sim.post(f"{url}/observations", json={"camera_pose": pose}),
                                  422, "camera_pose")
+    assert "inside a wall or obstacle" in _error(  # the map's corner wall: no camera stands there
+        sim.post(f"{url}/observations", json={"camera_pose": IDENTITY}), 422, "camera_pose")
     nan_body = '{"camera_pose": [[NaN, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}'
     response = sim.post(f"{url}/observations", content=nan_body,
                         headers={"content-type": "application/json"})

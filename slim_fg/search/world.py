@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from slim_fg.location_belief import BeliefEnvironment, RoomRegion
 from slim_fg.location_belief.particles import _as_points  # (n, 3) finite check
-from slim_fg.observation import Detection, Observation
+from slim_fg.observation import Detection, Observation, check_rigid_pose
 from slim_fg.scene.model import Room, Scene, SceneObject
 from slim_fg.scene.navigation import DistanceField, NavigationGrid
 from slim_fg.scene.voxel_map import WorldGeometry
@@ -518,9 +518,33 @@ class SearchWorld:
     def observation(
         self, T_world_camera: NDArray[np.float64], detections: Sequence[Detection] = ()
     ) -> Observation:
-        """Wrap a real camera pose (4, 4) and your detector's output as an Observation with E."""
-        T = np.asarray(T_world_camera, dtype=np.float64)
+        """Wrap a real camera pose (4, 4) and your detector's output as an Observation with E.
+
+        SearchError unless the camera stands inside the map over free floor
+        (:meth:`check_camera_position`)."""
+        T = check_rigid_pose(T_world_camera)
+        self.check_camera_position(T)
         return Observation(T, tuple(detections), self.region.region_test(T))
+
+    def check_camera_position(self, T_world_camera: NDArray[np.float64]) -> None:
+        """SearchError unless the camera's position is finite, inside the map's bounds and not
+        inside a wall or other obstacle: its (x, y) must lie off the obstacles' footprints
+        (signed distance on the navigation grid > 0). A camera on the robot stands over free
+        floor; ``np.eye(4)`` at a map's corner wall is a pose the robot cannot have taken."""
+        from slim_fg.errors import SearchError
+
+        T = np.asarray(T_world_camera, dtype=np.float64)
+        p = T[:3, 3] if T.shape == (4, 4) else np.full(3, np.nan)
+        lo, hi = self.scene.bounds_min, self.scene.bounds_max
+        where = ", ".join(f"{v:.3f}" for v in p)
+        if not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
+            box = " x ".join(f"[{a:.2f}, {b:.2f}]" for a, b in zip(lo, hi))
+            raise SearchError(f"camera position ({where}) is outside the map {box} m")
+        if float(self.navigation.obstacle_distance_m(p[None, :2])[0]) <= 0.0:
+            raise SearchError(
+                f"camera position ({where}) is inside a wall or obstacle of the map; a camera "
+                "stands over free floor (is the pose in the map's frame?)"
+            )
 
     def clearance_m(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
         """Signed clearance of the robot base at ``xy`` (n, 2) [m], positive where it fits."""

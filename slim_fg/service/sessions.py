@@ -194,6 +194,10 @@ class Session:
                 check_inside_map(scene, np.asarray(point, dtype=np.float64), what, margin)
             except SearchError as exc:
                 raise ServiceInputError(field_name, str(exc)) from None
+        try:  # and not in a wall (the rule of SearchWorld.observation, simulated sessions too)
+            self.world.check_camera_position(convert.matrix(request.camera_pose))
+        except SearchError as exc:
+            raise ServiceInputError("camera_pose", str(exc)) from None
 
     def next_view(self, x: float, y: float, yaw: float) -> NextView:
         """Plan the next view from the robot's pose (caller holds :attr:`lock`)."""
