@@ -123,7 +123,7 @@ def test_cli_solve_matches_libdai(tmp_path: Path, capsys: pytest.CaptureFixture[
     out = tmp_path / "m.json"
     assert main(["fg", "solve", str(DATA / "slim_N8.fg.gz"), "--out", str(out)]) == 0
     said = capsys.readouterr().out
-    assert said.startswith(f"wrote {out}: marginals of 28 variables (148 iterations, converged, ")
+    assert said.startswith(f"wrote {out}: marginals of 28 variables (parallel, 148 iterations, converged, ")
     res = json.loads(out.read_text())
     assert res["method"] == "bp" and res["schedule"] == "parallel" and res["converged"] is True
     ref = json.loads((DATA / "libdai_reference.json").read_text())["8"]["BP_PARALL_damp0.5"]

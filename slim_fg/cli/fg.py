@@ -1,8 +1,8 @@
 """``slim-fg fg solve``: marginals of a libDAI ``.fg`` / UAI factor graph by loopy BP or exactly.
 
-Output JSON: ``{"method", "schedule", "damping", "tol", "max_iter", "iterations", "converged",
-"max_change", "seconds", "graph", "version", "marginals": {label: [p0, p1, ...]}}``. ``seconds``
-is the inference time only (engine set-up and iterations; no file parsing, no JSON writing).
+Output JSON: ``{"method", "schedule", "schedule_used", "damping", "tol", "max_iter", "iterations",
+"converged", "max_change", "seconds", "graph", "version", "marginals": {label: [p0, ...]}}``;
+``schedule_used`` is what ran (``auto`` says what it picked). ``seconds`` is the inference time only (engine set-up and iterations; no file parsing, no JSON writing).
 Exit status 0 on success (also when BP did not converge: ``"converged": false`` and a warning on
 stderr), 2 on bad input (unreadable or malformed graph, bad option values, evidence that cannot
 hold: a partition function of 0; a graph too large for ``--method exact``).
@@ -26,8 +26,11 @@ The default, --schedule parallel --damping 0.5 --tol 1e-9 --max-iter 1000, is li
 BP[updates=PARALL,damping=0.5,tol=1e-9]: same start (uniform messages), geometric damping and
 stopping rule (largest change of any variable or factor belief <= tol), so it reaches libDAI's
 fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
-sweeps over colour classes of factors, undamped by default) converges in fewer sweeps but may
-reach another BP fixed point on loopy graphs. --method exact runs a junction tree (greedy
+sweeps over colour classes of factors, undamped by default, compiled) converges in fewer sweeps
+and is 1.5-20x faster, but may reach another BP fixed point on loopy graphs; --schedule seqfix
+sweeps the factors in file order: libDAI's BP[updates=SEQFIX], same fixed point. --schedule auto
+runs sequential and falls back to damped parallel if it does not converge; the output says which
+ran ("schedule_used"). --method exact runs a junction tree (greedy
 min-fill / min-weight elimination order): limited by the largest clique table, at most 1e8
 entries (libDAI's 37-variable ALARM network: 144; the 5-entity SLiM graph: 1.7e6); larger graphs
 are refused at once: use BP.
@@ -52,11 +55,11 @@ def register(subparsers: Any) -> None:
     p.add_argument("graph", metavar="GRAPH", help=".fg or .uai file, optionally gzipped")
     p.add_argument("--method", choices=("bp", "exact"), default="bp",
                    help="loopy BP (default) or exact inference (junction tree; small treewidth only)")
-    p.add_argument("--schedule", choices=("parallel", "sequential"), default="parallel",
-                   help="BP message schedule (default: parallel)")
+    p.add_argument("--schedule", choices=("parallel", "sequential", "seqfix", "auto"),
+                   default="parallel", help="BP message schedule (default: parallel)")
     p.add_argument("--damping", type=bounded_float(0.0, 1.0, high_open=True), default=None,
                    help="geometric damping in [0, 1): old**d * new**(1-d) (default: 0.5 for "
-                        "the parallel schedule, 0 for the sequential one)")
+                        "the parallel schedule, 0 for the sequential ones and auto)")
     p.add_argument("--tol", type=bounded_float(0.0), default=1e-9,
                    help="stop when the largest belief change is <= TOL (default: 1e-9)")
     p.add_argument("--max-iter", type=bounded_int(1), default=1000,
@@ -107,7 +110,8 @@ def _solve(args: argparse.Namespace) -> int:
         for w in caught:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         margs = list(bp.marginals)
-        result.update(schedule=config.schedule, damping=config.damping, tol=config.tol,
+        result.update(schedule=config.schedule, schedule_used=bp.schedule,
+                      damping=config.damping, tol=config.tol,
                       max_iter=config.max_iter, iterations=bp.iterations,
                       converged=bp.converged, max_change=bp.max_change)
     result["seconds"] = seconds
@@ -117,7 +121,7 @@ def _solve(args: argparse.Namespace) -> int:
     with atomic_write(args.out) as handle:
         json.dump(result, handle, indent=1, allow_nan=False)
         handle.write("\n")
-    state = (f"{result['iterations']} iterations, "
+    state = (f"{result['schedule_used']}, {result['iterations']} iterations, "
              + ("converged" if result["converged"] else "NOT converged")) if args.method == "bp" else "exact"
     print(f"wrote {args.out}: marginals of {len(margs)} variables ({state}, {seconds:.3g} s)")
     return 0

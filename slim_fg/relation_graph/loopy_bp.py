@@ -28,6 +28,11 @@ Schedules
                all factors of one colour are updated at once, which is exactly equivalent to
                updating them one by one. Unary factors (whose messages do not depend on anything)
                come first. Undamped; converges in few sweeps.
+``seqfix``     the same, with every factor in file order: libDAI's ``BP[updates=SEQFIX]``.
+``auto``       ``sequential`` undamped; if it does not converge, damped ``parallel``.
+
+The sequential schedules run as compiled sweeps (numba, :mod:`slim_fg.relation_graph.bp_kernels`)
+in the linear domain; ``sequential`` with ``log_domain=True`` uses the numpy class-by-class loop.
 
 Damping is geometric, as in libDAI: ``msg <- old**d * new**(1 - d)``, i.e. ``d*old + (1-d)*new`` on
 log-messages. Stopping rule, as in libDAI: after each iteration (one flood or one sweep) the
@@ -40,15 +45,23 @@ cheap.
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import warnings
-from dataclasses import dataclass, field
-from typing import Any, Literal
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.errors import ConvergenceWarning, FactorGraphError, InconsistentEvidenceError
+from slim_fg.relation_graph.bp_sequential import (
+    SweepPlan,
+    message_bases,
+    plan_log_z,
+    run_plan,
+    sweep_plan,
+)
 from slim_fg.relation_graph.compiled import CompiledFactorGraph, FactorGroup
 from slim_fg.relation_graph.evidence import check_evidence, describe_factors
 
@@ -64,7 +77,8 @@ LOG_FLOOR = -1000.0
 #: Smallest normaliser accepted before dividing (guards all-zero messages in contradictory graphs).
 _TINY = 1e-300
 
-Schedule = Literal["parallel", "sequential"]
+Schedule = Literal["parallel", "sequential", "seqfix", "auto"]
+SCHEDULES: tuple[str, ...] = ("parallel", "sequential", "seqfix", "auto")
 
 
 @dataclass(frozen=True)
@@ -73,8 +87,11 @@ class BPConfig:
 
     Parameters
     ----------
-    schedule : {'parallel', 'sequential'}
-        Flooding updates, or Gauss-Seidel sweeps over colour classes of factors (see module doc).
+    schedule : {'parallel', 'sequential', 'seqfix', 'auto'}
+        Flooding updates; Gauss-Seidel sweeps over colour classes of factors; Gauss-Seidel
+        sweeps in file order (libDAI's SEQFIX); or ``auto``: undamped ``sequential`` sweeps
+        (the fastest schedule on every benchmark graph), and if they do not converge within
+        ``max_iter``, the damped parallel schedule (``damping``, at least 0.5). See module doc.
     damping : float in [0, 1)
         Geometric damping weight of the old message: ``old**d * new**(1-d)``.
     tol : float > 0
@@ -103,10 +120,13 @@ class BPConfig:
     blas_threads: int | None = 1
 
     def __post_init__(self) -> None:
-        if self.schedule not in ("parallel", "sequential"):
+        if self.schedule not in SCHEDULES:
             raise ValueError(
-                f"BPConfig.schedule must be 'parallel' or 'sequential', got {self.schedule!r}"
+                f"BPConfig.schedule must be one of {', '.join(SCHEDULES)}, got {self.schedule!r}"
             )
+        if self.schedule == "seqfix" and self.log_domain:
+            raise ValueError("BPConfig.schedule 'seqfix' has no log-domain variant; use "
+                             "'sequential' with log_domain=True")
         if not (0.0 <= float(self.damping) < 1.0):
             raise ValueError(f"BPConfig.damping must be in [0, 1), got {self.damping!r}")
         if not (float(self.tol) > 0.0):
@@ -149,6 +169,8 @@ class BPResult:
     log_z : float
         Bethe approximation of the log partition function at the final messages (libDAI's
         ``logZ``; exact on trees). See :func:`bethe_log_z`.
+    schedule : str
+        The schedule that produced the result (what ``auto`` picked; else ``config.schedule``).
     """
 
     marginals: tuple[NDArray[np.float64], ...]
@@ -160,6 +182,7 @@ class BPResult:
     change_history: tuple[float, ...] = field(default=(), repr=False)
     variable_names: tuple[str, ...] = field(default=(), repr=False)
     log_z: float = float("nan")
+    schedule: str = ""
 
     def marginal(self, name: str) -> NDArray[np.float64]:
         """Marginal of the variable labelled ``name``.
@@ -336,23 +359,14 @@ def _factor_belief_change_sm(
 class _Engine:
     """Flat message arrays and precomputed index arrays for one graph and config."""
 
-    def __init__(self, graph: CompiledFactorGraph, config: BPConfig) -> None:
+    def __init__(self, graph: CompiledFactorGraph, config: BPConfig, classes: bool = False) -> None:
         self.graph = graph
         self.config = config
         cards = graph.cardinalities
         self.offsets = graph.state_offsets
         self.n_states = int(self.offsets[-1])
         self.uniform_card = int(cards[0]) if cards.size and (cards == cards[0]).all() else 0
-        # flat message layout: group by group, position by position
-        self.group_bases: list[list[int]] = []
-        pos = 0
-        for g in graph.groups:
-            bases = []
-            for k in range(g.arity):
-                bases.append(pos)
-                pos += g.n_factors * g.shape[k]
-            self.group_bases.append(bases)
-        self.n_msg = pos
+        self.group_bases, self.n_msg = message_bases(graph)  # group by group, position by position
         self.full_blocks = [
             _make_block(g, None, self.offsets, self.group_bases[gi], config.log_domain)
             for gi, g in enumerate(graph.groups)
@@ -361,7 +375,7 @@ class _Engine:
         self.edge_state = np.concatenate(esv) if esv else np.zeros(0, dtype=np.int64)
         self.classes: list[list[_Block]] = []
         self.unary_first = any(g.arity == 1 for g in graph.groups)
-        if config.schedule == "sequential":
+        if classes:
             self.classes = self._colour_classes()
 
     # ------------------------------------------------------------------------ colouring
@@ -478,31 +492,75 @@ def run_loopy_bp(
                 f"{type(graph).__name__}"
             )
         graph = CompiledFactorGraph.from_pgmpy(graph)
-    with _blas_threads(config.blas_threads):
-        return _run(graph, config, log_z)
+    return _run(graph, config, log_z)
 
 
-def _blas_threads(n: int | None) -> contextlib.AbstractContextManager[object]:
-    """Limit BLAS threads to ``n`` for the duration of a run (no-op if None or unavailable)."""
-    if n is None:
-        return contextlib.nullcontext()
+#: Contractions of at most this many multiply-adds (table size x factors) never run threaded:
+#: OpenBLAS computes a GEMM with M*N*K <= 4 * 65536 on one thread (interface/gemm.c), so below
+#: this the thread limit is a no-op and its ~0.6 ms cost is skipped.
+_BLAS_SINGLE_THREAD_WORK = 65536
+
+
+@functools.lru_cache(maxsize=1)
+def _threadpool_controller() -> Any:
+    """threadpoolctl's controller, built once per process (it scans the loaded libraries)."""
     try:
-        from threadpoolctl import threadpool_limits  # a scikit-learn dependency
+        from threadpoolctl import ThreadpoolController  # a scikit-learn dependency
     except ImportError:  # pragma: no cover
+        return None
+    return ThreadpoolController()
+
+
+def _blas_threads(n: int | None, graph: CompiledFactorGraph | None = None
+                  ) -> contextlib.AbstractContextManager[object]:
+    """Limit BLAS threads to ``n`` for the duration of a run (no-op if None or unavailable, or
+    if ``graph``'s contractions are too small for BLAS to thread)."""
+    if n is None or (graph is not None and max(
+            (int(np.prod(g.shape)) * g.n_factors for g in graph.groups), default=0
+    ) <= _BLAS_SINGLE_THREAD_WORK):
         return contextlib.nullcontext()
-    return threadpool_limits(limits=n, user_api="blas")
+    controller = _threadpool_controller()
+    if controller is None:  # pragma: no cover
+        return contextlib.nullcontext()
+    return cast(contextlib.AbstractContextManager[object],
+                controller.limit(limits=n, user_api="blas"))
 
 
 def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BPResult:
     check_evidence(graph)  # Z = 0 would give floored, made-up beliefs
-    eng = _Engine(graph, config)
-    fast = eng.uniform_card and config.schedule == "parallel" and not (
+    schedule = config.schedule
+    if schedule == "auto":
+        schedule = "sequential"
+        seq = replace(config, schedule="sequential", damping=0.0, warn=False)
+        out = _run(graph, seq, log_z)
+        if out.converged:
+            return replace(out, config=config, schedule="auto: sequential")
+        _LOG.info("loopy BP auto: sequential did not converge in %d sweeps; damped parallel",
+                  out.iterations)
+        par = replace(config, schedule="parallel", damping=max(config.damping, 0.5), warn=False)
+        out = _run(graph, par, log_z)
+        if not out.converged and config.warn:
+            warnings.warn(ConvergenceWarning(
+                f"loopy BP auto: neither the sequential sweeps nor damped parallel BP (damping "
+                f"{par.damping}) converged in {config.max_iter} iterations: largest belief "
+                f"change {out.max_change:.3g} > tol {config.tol:g}"), stacklevel=3)
+        return replace(out, config=replace(par, warn=config.warn), schedule="auto: parallel")
+    eng = _Engine(graph, config, classes=schedule == "sequential" and config.log_domain)
+    n_colours = max(1, len(eng.classes))
+    plan = None
+    if schedule != "parallel" and not config.log_domain:
+        plan = sweep_plan(graph, "colour" if schedule == "sequential" else "file")
+        beliefs, it, change, history, msg = run_plan(plan, config.damping, config.tol,
+                                                     config.max_iter)
+        n_colours = plan.n_classes
+    elif eng.uniform_card and schedule == "parallel" and not (
         config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
-    )
-    if fast:
-        beliefs, it, change, history, msg = _run_parallel_uniform(eng, config)
+    ):
+        with _blas_threads(config.blas_threads, graph):
+            beliefs, it, change, history, msg = _run_parallel_uniform(eng, config)
     else:
-        beliefs, it, change, history, msg = _run_generic(eng, config)
+        with _blas_threads(config.blas_threads, graph):
+            beliefs, it, change, history, msg = _run_generic(eng, config)
     converged = change <= config.tol
     if not converged and config.warn:
         warnings.warn(
@@ -524,10 +582,15 @@ def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BP
                 f"loopy BP: the belief of variable {graph.variable_names[i]} has no positive "
                 f"state (the evidence cannot hold); its factors: {describe_factors(graph, ids)}"
             )
-    _LOG.info("loopy BP %s: %d iterations, change %.3g", config.schedule, it, change)
-    return BPResult(margs, it, change, converged, config, max(1, len(eng.classes) or 1),
-                    tuple(history), graph.variable_names,
-                    _bethe_log_z(eng, msg) if log_z else float("nan"))
+    _LOG.info("loopy BP %s: %d iterations, change %.3g", schedule, it, change)
+    return BPResult(margs, it, change, converged, config, n_colours, tuple(history),
+                    graph.variable_names, _log_z(eng, plan, msg) if log_z else float("nan"),
+                    schedule)
+
+
+def _log_z(eng: _Engine, plan: SweepPlan | None, msg: NDArray[np.float64]) -> float:
+    """Bethe log Z: compiled when a sweep plan exists, else numpy."""
+    return plan_log_z(plan, msg) if plan is not None else _bethe_log_z(eng, msg)
 
 
 def _run_generic(

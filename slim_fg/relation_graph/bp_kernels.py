@@ -1,0 +1,354 @@
+"""numba kernels of the sequential loopy BP schedules (see ``docs/bp_engine.md``).
+
+Input: a factor graph flattened into CSR-like arrays (:class:`slim_fg.relation_graph.bp_sequential.
+SweepPlan` builds them) and the flat log-message array of :mod:`slim_fg.relation_graph.loopy_bp`.
+Output: the messages updated in place, the iteration count, the last belief change and the
+change after each sweep.
+
+One sweep visits the factors one by one in the plan's order. For each factor it forms the
+variable->factor messages ``q_k = exp(S_v - m_kv - max)`` from the running per-variable log-sums
+``S`` (so every update sees all earlier updates of the sweep: Gauss-Seidel), contracts the table
+with them into one new message per scope position, normalises it to sum 1, takes its log (floor
+``LOG_FLOOR``), damps it geometrically and adds the change to ``S``. After a sweep ``S`` is
+rebuilt from the messages (no round-off drift) and libDAI's stopping rule is applied: the largest
+change of a variable belief, and of a factor belief once the variable beliefs met ``tol``.
+
+The kernels are compiled on first use and cached on disk by numba (``cache=True``); numba is
+imported only when a sequential schedule runs, so the parallel schedule never pays for it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+#: Same floor as :data:`slim_fg.relation_graph.loopy_bp.LOG_FLOOR` (kept literal: the kernel
+#: module must not import the engine, which imports it).
+LOG_FLOOR = -1000.0
+_TINY = 1e-300
+
+
+@njit(cache=True, error_model="numpy")
+def greedy_colours(ptr, edge_var, order, n_var, first_colour):  # pragma: no cover - numba
+    """Greedy colouring: each factor of ``order`` gets the lowest colour not yet used by a
+    factor sharing one of its variables; returns ``(n_factors,)`` colours (others -1)."""
+    n_fac = ptr.shape[0] - 1
+    colour = np.full(n_fac, -1, np.int64)
+    max_deg = 0
+    deg = np.zeros(n_var, np.int64)
+    for e in range(edge_var.shape[0]):
+        deg[edge_var[e]] += 1
+    for v in range(n_var):
+        max_deg = max(max_deg, deg[v])
+    max_ar = 1
+    for f in range(n_fac):
+        max_ar = max(max_ar, ptr[f + 1] - ptr[f])
+    n_words = (max_ar * max_deg) // 64 + 1
+    used = np.zeros((n_var, n_words), np.uint64)
+    for i in range(order.shape[0]):
+        f = order[i]
+        c = 0
+        while True:
+            w = c // 64
+            bit = np.uint64(1) << np.uint64(c % 64)
+            free = True
+            for e in range(ptr[f], ptr[f + 1]):
+                if used[edge_var[e], w] & bit:
+                    free = False
+                    break
+            if free:
+                break
+            c += 1
+        for e in range(ptr[f], ptr[f + 1]):
+            used[edge_var[e], c // 64] |= np.uint64(1) << np.uint64(c % 64)
+        colour[f] = c + first_colour
+    return colour
+
+
+@njit(cache=True, inline="always")
+def _var_to_factor(svec, msg, var_off, edge_var, edge_msg, e, q, qo):  # pragma: no cover
+    """Linear var->factor message of edge ``e`` into ``q[qo:qo+card]``, maximum 1; returns the
+    log-maximum taken out."""
+    v = edge_var[e]
+    s0 = var_off[v]
+    card = var_off[v + 1] - s0
+    mo = edge_msg[e]
+    mx = -np.inf
+    for s in range(card):
+        x = svec[s0 + s] - msg[mo + s]
+        q[qo + s] = x
+        if x > mx:
+            mx = x
+    for s in range(card):
+        q[qo + s] = np.exp(q[qo + s] - mx)
+    return mx
+
+
+@njit(cache=True, inline="always")
+def _scratch(max_ar, max_card):  # pragma: no cover - numba
+    """Per-factor work arrays: messages ``q``, their offsets, cardinalities, a state tuple."""
+    return (np.empty(max_ar * max_card), np.empty(max_ar, np.int64), np.empty(max_ar, np.int64),
+            np.empty(max_ar, np.int64))
+
+
+@njit(cache=True, inline="always")
+def _first_state(idx, cards, ar):  # pragma: no cover - numba
+    """Set ``idx[:ar]`` to the first state; returns the number of states."""
+    size = 1
+    for k in range(ar):
+        size *= cards[k]
+        idx[k] = 0
+    return size
+
+
+@njit(cache=True, inline="always")
+def _next_state(idx, cards, ar):  # pragma: no cover - numba
+    """Mixed-radix increment of the state tuple ``idx[:ar]``, last position fastest (C order)."""
+    k = ar - 1
+    while k >= 0:
+        idx[k] += 1
+        if idx[k] < cards[k]:
+            return
+        idx[k] = 0
+        k -= 1
+
+
+@njit(cache=True, error_model="numpy")
+def _factor_messages(tab, t0, ar, cards, q, qoff, out, pre, idx):  # pragma: no cover
+    """Unnormalised factor->variable messages of one factor into ``out[qoff[k]:...]``.
+
+    ``tab[t0:]`` is the C-order table, ``cards[k]`` and ``q[qoff[k]:]`` position k's cardinality
+    and var->factor message. Arity 1 to 3 have unrolled loops, higher arity a mixed-radix one.
+    """
+    for k in range(ar):
+        for s in range(cards[k]):
+            out[qoff[k] + s] = 0.0
+    if ar == 1:
+        for s in range(cards[0]):
+            out[s] = tab[t0 + s]
+    elif ar == 2:
+        c0, c1 = cards[0], cards[1]
+        o1 = qoff[1]
+        for a in range(c0):
+            acc = 0.0
+            qa = q[a]
+            for b in range(c1):
+                t = tab[t0 + a * c1 + b]
+                acc += t * q[o1 + b]
+                out[o1 + b] += qa * t
+            out[a] = acc
+    elif ar == 3:
+        c0, c1, c2 = cards[0], cards[1], cards[2]
+        o1, o2 = qoff[1], qoff[2]
+        for a in range(c0):
+            qa = q[a]
+            acc0 = 0.0
+            for b in range(c1):
+                base = t0 + (a * c1 + b) * c2
+                w = qa * q[o1 + b]
+                acc = 0.0
+                for c in range(c2):
+                    t = tab[base + c]
+                    acc += t * q[o2 + c]
+                    out[o2 + c] += w * t
+                acc0 += q[o1 + b] * acc
+                out[o1 + b] += qa * acc
+            out[a] = acc0
+    else:
+        for x in range(_first_state(idx, cards, ar)):
+            t = tab[t0 + x]
+            if t != 0.0:
+                pre[0] = t
+                for k in range(1, ar):
+                    pre[k] = pre[k - 1] * q[qoff[k - 1] + idx[k - 1]]
+                suf = 1.0
+                for k in range(ar - 1, -1, -1):
+                    out[qoff[k] + idx[k]] += pre[k] * suf
+                    suf *= q[qoff[k] + idx[k]]
+            _next_state(idx, cards, ar)
+
+
+@njit(cache=True, error_model="numpy")
+def _var_sums(svec, msg, var_off, edge_var, edge_msg):  # pragma: no cover
+    svec[:] = 0.0
+    for e in range(edge_var.shape[0]):
+        v = edge_var[e]
+        s0 = var_off[v]
+        mo = edge_msg[e]
+        for s in range(var_off[v + 1] - s0):
+            svec[s0 + s] += msg[mo + s]
+
+
+@njit(cache=True, error_model="numpy")
+def _beliefs(svec, var_off, out):  # pragma: no cover
+    for v in range(var_off.shape[0] - 1):
+        s0, s1 = var_off[v], var_off[v + 1]
+        mx = -np.inf
+        for s in range(s0, s1):
+            mx = max(mx, svec[s])
+        tot = 0.0
+        for s in range(s0, s1):
+            out[s] = np.exp(svec[s] - mx)
+            tot += out[s]
+        for s in range(s0, s1):
+            out[s] /= tot
+
+
+@njit(cache=True, error_model="numpy")
+def _factor_products(tab, t0, ar, cards, q, qoff, out, idx):  # pragma: no cover
+    """``out[x] = T(x) prod_k q_k(x_k)`` over the factor's C-order states; returns the sum."""
+    z = 0.0
+    if ar == 3:
+        c0, c1, c2 = cards[0], cards[1], cards[2]
+        o1, o2 = qoff[1], qoff[2]
+        x = 0
+        for a in range(c0):
+            for b in range(c1):
+                w = q[a] * q[o1 + b]
+                for c in range(c2):
+                    p = tab[t0 + x] * w * q[o2 + c]
+                    out[x] = p
+                    z += p
+                    x += 1
+        return z
+    for x in range(_first_state(idx, cards, ar)):
+        p = tab[t0 + x]
+        for k in range(ar):
+            p *= q[qoff[k] + idx[k]]
+        out[x] = p
+        z += p
+        _next_state(idx, cards, ar)
+    return z
+
+
+@njit(cache=True, error_model="numpy")
+def _factor_qs(svec, msg, var_off, ptr, edge_var, edge_msg, f, q, qoff, cards, max_card):  # pragma: no cover
+    """Var->factor messages of factor ``f`` (maximum 1 each) into ``q``; returns the sum of the
+    log-maxima (the scale taken out) and sets ``qoff``, ``cards``."""
+    shift = 0.0
+    for k in range(ptr[f + 1] - ptr[f]):
+        qoff[k] = k * max_card
+        shift += _var_to_factor(svec, msg, var_off, edge_var, edge_msg, ptr[f] + k, q, qoff[k])
+        cards[k] = var_off[edge_var[ptr[f] + k] + 1] - var_off[edge_var[ptr[f] + k]]
+    return shift
+
+
+@njit(cache=True, error_model="numpy")
+def factor_belief_change(svec_a, msg_a, svec_b, msg_b, var_off, ptr, edge_var, edge_msg,
+                         fac_tab, tab, max_card, max_ar, max_size):  # pragma: no cover
+    """Largest L-inf change of a normalised factor belief ``T(x) prod_k q_k(x_k)`` between the
+    messages ``(svec_a, msg_a)`` and ``(svec_b, msg_b)``."""
+    qa, qoff, cards, idx = _scratch(max_ar, max_card)
+    qb = np.empty(max_ar * max_card)
+    ba = np.empty(max_size)
+    bb = np.empty(max_size)
+    worst = 0.0
+    for f in range(ptr.shape[0] - 1):
+        ar = ptr[f + 1] - ptr[f]
+        _factor_qs(svec_a, msg_a, var_off, ptr, edge_var, edge_msg, f, qa, qoff, cards, max_card)
+        _factor_qs(svec_b, msg_b, var_off, ptr, edge_var, edge_msg, f, qb, qoff, cards, max_card)
+        za = max(_factor_products(tab, fac_tab[f], ar, cards, qa, qoff, ba, idx), _TINY)
+        zb = max(_factor_products(tab, fac_tab[f], ar, cards, qb, qoff, bb, idx), _TINY)
+        for x in range(_first_state(idx, cards, ar)):
+            worst = max(worst, abs(bb[x] / zb - ba[x] / za))
+    return worst
+
+
+@njit(cache=True, error_model="numpy")
+def bethe_log_z(msg, var_off, ptr, edge_var, edge_msg, fac_tab, tab, tab_log_scale,
+                max_card, max_ar, max_size):  # pragma: no cover
+    """Bethe log Z at the log-messages ``msg`` (message form; see
+    :func:`slim_fg.relation_graph.loopy_bp._bethe_log_z`): ``sum_a log Z_a + sum_i (1 - deg_i)
+    log sum_x exp(S_i(x))``, since ``Z_ai = sum_x m_ai(x) q_ia(x) = sum_x exp(S_i(x))``.
+    ``tab_log_scale[f]`` is the log of the factor by which factor f's table was scaled down."""
+    n_var = var_off.shape[0] - 1
+    svec = np.zeros(var_off[n_var])
+    _var_sums(svec, msg, var_off, edge_var, edge_msg)
+    q, qoff, cards, idx = _scratch(max_ar, max_card)
+    b = np.empty(max_size)
+    total = 0.0
+    for f in range(ptr.shape[0] - 1):
+        shift = _factor_qs(svec, msg, var_off, ptr, edge_var, edge_msg, f, q, qoff, cards,
+                           max_card)
+        za = _factor_products(tab, fac_tab[f], ptr[f + 1] - ptr[f], cards, q, qoff, b, idx)
+        total += np.log(za) + shift + tab_log_scale[f]
+    deg = np.zeros(n_var)
+    for e in range(edge_var.shape[0]):
+        deg[edge_var[e]] += 1.0
+    for v in range(n_var):
+        mx = -np.inf
+        for s in range(var_off[v], var_off[v + 1]):
+            mx = max(mx, svec[s])
+        tot = 0.0
+        for s in range(var_off[v], var_off[v + 1]):
+            tot += np.exp(svec[s] - mx)
+        total += (1.0 - deg[v]) * (np.log(tot) + mx)
+    return total
+
+
+@njit(cache=True, error_model="numpy")
+def run_sweeps(var_off, ptr, edge_var, edge_msg, fac_tab, tab, constant, max_card, max_ar,
+               max_size, msg, damping, tol, max_iter, history):  # pragma: no cover - numba
+    """Sequential sweeps over the factors ``0..F-1`` (already in update order) until libDAI's
+    stopping rule holds; returns ``(iterations, change, beliefs)``. ``msg`` (flat log-messages,
+    uniform 0 at the start) is updated in place; ``constant[f]`` marks factors whose messages do
+    not depend on the others (unary), updated in the first sweep only when undamped.
+    ``max_card``, ``max_ar``, ``max_size``: largest cardinality, arity and table size."""
+    n_var = var_off.shape[0] - 1
+    n_states = var_off[n_var]
+    n_fac = ptr.shape[0] - 1
+    svec = np.zeros(n_states)
+    _var_sums(svec, msg, var_off, edge_var, edge_msg)
+    svec_prev = svec.copy()
+    msg_prev = msg.copy()
+    beliefs = np.empty(n_states)
+    new_beliefs = np.empty(n_states)
+    _beliefs(svec, var_off, beliefs)
+    q, qoff, cards, idx = _scratch(max_ar, max_card)
+    out = np.empty(max_ar * max_card)
+    pre = np.empty(max_ar)
+    change = np.inf
+    it = 0
+    while it < max_iter:
+        it += 1
+        for f in range(n_fac):
+            if constant[f] and it > 1 and damping == 0.0:
+                continue
+            ar = ptr[f + 1] - ptr[f]
+            _factor_qs(svec, msg, var_off, ptr, edge_var, edge_msg, f, q, qoff, cards, max_card)
+            _factor_messages(tab, fac_tab[f], ar, cards, q, qoff, out, pre, idx)
+            for k in range(ar):
+                e = ptr[f] + k
+                s0 = var_off[edge_var[e]]
+                mo = edge_msg[e]
+                o = qoff[k]
+                tot = 0.0
+                for s in range(cards[k]):
+                    tot += out[o + s]
+                tot = max(tot, _TINY)
+                for s in range(cards[k]):
+                    x = out[o + s] / tot
+                    lm = np.log(x) if x > 0.0 else LOG_FLOOR
+                    if lm < LOG_FLOOR:
+                        lm = LOG_FLOOR
+                    old = msg[mo + s]
+                    if damping != 0.0:
+                        lm = damping * old + (1.0 - damping) * lm
+                    svec[s0 + s] += lm - old
+                    msg[mo + s] = lm
+        _var_sums(svec, msg, var_off, edge_var, edge_msg)  # removes round-off drift of the +=
+        _beliefs(svec, var_off, new_beliefs)
+        change = 0.0
+        for s in range(n_states):
+            change = max(change, abs(new_beliefs[s] - beliefs[s]))
+        beliefs[:] = new_beliefs
+        if change <= tol or it == max_iter:
+            change = max(change, factor_belief_change(
+                svec_prev, msg_prev, svec, msg, var_off, ptr, edge_var, edge_msg, fac_tab, tab,
+                max_card, max_ar, max_size))
+        history[it - 1] = change
+        if change <= tol:
+            break
+        svec_prev[:] = svec
+        msg_prev[:] = msg
+    return it, change, beliefs
