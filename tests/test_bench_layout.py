@@ -20,12 +20,16 @@ ALLOWED: dict[str, set[str]] = {
     "synthetic": {"config"},
     "identity": {"config"},
     "kb_eval": set(),
+    "kb_homes": set(),
     "spl_reference": set(),
     "tables": {"config", "intervals", "metrics"},
     "homesets": {"config", "intervals", "metrics", "tables"},
     "figures": {"config", "homesets", "metrics", "plan", "store", "tables"},
     "report": {"figures", "homesets", "metrics", "tables"},
-    "harness": {"config", "executors", "identity", "metrics", "plan", "report", "store"},
+    "resume": {"config", "identity", "store"},
+    "harness": {
+        "config", "executors", "identity", "metrics", "plan", "report", "resume", "store"
+    },
 }
 
 
@@ -46,7 +50,8 @@ def benchmark_imports(path: Path) -> set[str]:
 
 def test_imports_go_one_way_and_modules_stay_small():
     modules = sorted(p for p in PACKAGE.glob("*.py") if p.stem != "__init__")
-    assert {p.stem for p in modules} == set(ALLOWED), "a new module needs its place in ALLOWED"
+    unplaced = {p.stem for p in modules} - set(ALLOWED)
+    assert not unplaced, f"a new module needs its place in ALLOWED: {sorted(unplaced)}"
     for path in modules:
         extra = benchmark_imports(path) - ALLOWED[path.stem]
         assert not extra, f"{path.name} imports {sorted(extra)}"

@@ -43,12 +43,19 @@ ADDED_SUFFIX = " (added)"
 #: ``run_episode(scene_path, target, method, seed, placement, kb_path) -> dict``.
 EpisodeFn = Callable[[str, str, str, int, int, "str | None"], Mapping[str, Any]]
 #: ``placements(scene_path, target)``: the placement indices trials cycle through, or their
-#: number ``n`` (meaning ``0 .. n-1``).
+#: number ``n`` (meaning ``0 .. n-1``); raises :class:`MissingTargetError` if the home has no
+#: target of that class.
 PlacementsFn = Callable[[str, str], "int | Sequence[int]"]
+#: ``targets(scene_path)``: the target classes a home holds (canonical names, in table order).
+TargetsFn = Callable[[str], Sequence[str]]
 
 
 class BenchmarkError(SlimError, ValueError):
     """A benchmark configuration, episode result or episodes file is invalid."""
+
+
+class MissingTargetError(BenchmarkError):
+    """A home has no target of the class asked for (the plan skips that (home, target) pair)."""
 
 
 # --- names -------------------------------------------------------------------------------------
@@ -198,7 +205,8 @@ class BenchmarkConfig:
     Attributes
     ----------
     scenes : scene file paths (labels must differ).
-    targets : canonical target names (see :func:`parse_targets`).
+    targets : canonical target names (see :func:`parse_targets`); None (the default): each
+        home's own target classes. A home that lacks a named class skips that pair.
     methods : method names (see :func:`parse_methods`).
     trials : trials per (scene, target, method), >= 1.
     seed : base seed, >= 0.
@@ -211,7 +219,7 @@ class BenchmarkConfig:
     """
 
     scenes: tuple[str, ...]
-    targets: tuple[str, ...] = DEFAULT_TARGETS
+    targets: tuple[str, ...] | None = None
     methods: tuple[str, ...] = METHODS
     trials: int = 6
     seed: int = 0
@@ -224,7 +232,8 @@ class BenchmarkConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "scenes", tuple(str(s) for s in self.scenes))
-        object.__setattr__(self, "targets", tuple(self.targets))
+        if self.targets is not None:
+            object.__setattr__(self, "targets", tuple(self.targets))
         object.__setattr__(self, "methods", parse_methods(self.methods))
         if not self.scenes:
             raise BenchmarkError("no scenes given")
@@ -235,7 +244,7 @@ class BenchmarkConfig:
                 f"scene files must have distinct names (they key the episodes); {clashes} "
                 "appear more than once"
             )
-        if not self.targets:
+        if self.targets is not None and not self.targets:
             raise BenchmarkError("no targets given")
         if isinstance(self.trials, bool) or int(self.trials) < 1:
             raise BenchmarkError(f"trials must be >= 1, got {self.trials}")
@@ -258,7 +267,7 @@ class BenchmarkConfig:
         """The config as a JSON-ready dict."""
         return {
             "scenes": list(self.scenes),
-            "targets": list(self.targets),
+            "targets": list(self.targets) if self.targets is not None else None,
             "methods": list(self.methods),
             "trials": int(self.trials),
             "seed": int(self.seed),

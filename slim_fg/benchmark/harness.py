@@ -22,14 +22,13 @@ file and line. Every input is checked before the first episode.
 
 from __future__ import annotations
 
-import contextlib
 import importlib
 import logging
 import math
 import os
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -41,22 +40,25 @@ from slim_fg.benchmark.config import (
     EpisodeFn,
     EpisodeSpec,
     PlacementsFn,
+    TargetsFn,
 )
 from slim_fg.benchmark.executors import check_executor
-from slim_fg.benchmark.identity import SweepIdentity, differences, sweep_identity
+from slim_fg.benchmark.identity import SweepIdentity, sweep_identity
 from slim_fg.benchmark.metrics import UNSEARCHABLE
-from slim_fg.benchmark.plan import check_inputs, plan_episodes, scene_paths, scene_placements
+from slim_fg.benchmark.plan import (
+    check_inputs,
+    plan_sweep,
+    scene_paths,
+    scene_placements,
+    scene_target_classes,
+    scene_time_model,
+)
+from slim_fg.benchmark.resume import open_sweep, plan_extent, remove_if_unused
 from slim_fg.benchmark.store import (
-    ARCHIVE_DIR,
-    CONFIG_FILE,
     EPISODES_FILE,
-    LOCK_FILE,
-    TRAJECTORY_DIR,
     EpisodeStore,
-    archive_sweep,
     check_output_dir,
     jsonable,
-    read_sweep_config,
     sweep_lock,
     write_sweep_config,
     write_trajectory,
@@ -209,6 +211,8 @@ class BenchmarkResult:
     outputs : report files written.
     config_hash : the sweep's configuration hash (:mod:`slim_fg.benchmark.identity`).
     archived : where ``force_new`` moved the previous sweep's files (None: nothing moved).
+    skipped : ``(scene label, target)`` pairs the plan skipped (the home lacks the class).
+    extended : how this run extended the folder's sweep (``trials 2 -> 6``; empty if not).
     """
 
     out_dir: Path
@@ -221,6 +225,8 @@ class BenchmarkResult:
     outputs: tuple[Path, ...] = ()
     config_hash: str = ""
     archived: Path | None = None
+    skipped: tuple[tuple[str, str], ...] = ()
+    extended: tuple[str, ...] = ()
 
     @property
     def complete(self) -> bool:
@@ -237,6 +243,8 @@ def run_benchmark(
     progress: bool | None = None,
     report: bool = True,
     force_new: bool = False,
+    targets_fn: TargetsFn = scene_target_classes,
+    home_sets: Mapping[str, str] | None = None,
 ) -> BenchmarkResult:
     """Run every episode of ``config`` not yet in ``out_dir/episodes.jsonl``, then report.
 
@@ -252,11 +260,17 @@ def run_benchmark(
     episode_fn : the episode function (default :func:`default_episode_fn`). With ``jobs > 1``
         or dask it must be importable by name (a module-level function), as it is pickled.
     n_placements : ``(scene_path, target) -> indices or count`` (default: the searchable
-        placements of the scene file, :func:`scene_placements`).
-    progress : show a tqdm bar on stderr; None shows it only when stderr is a terminal.
+        placements of the scene file, :func:`scene_placements`); it raises
+        :class:`~slim_fg.benchmark.config.MissingTargetError` for a home without the class.
+    progress : show a tqdm bar on stderr; None shows it only when stderr is a terminal (the
+        CLI ends with one summary line either way).
     report : write tables and figures (:func:`slim_fg.benchmark.report.write_report`).
     force_new : start afresh: move a previous sweep's files in ``out_dir`` to
         ``out_dir/archive/<UTC time>-<config hash>/`` (nothing is deleted) instead of resuming.
+    targets_fn : ``scene_path -> target classes`` of a home, for ``config.targets`` None
+        (default: the scene file's, :func:`~slim_fg.benchmark.plan.scene_target_classes`).
+    home_sets : ``{scene label: home set}`` for the report (default: the folder holding each
+        scene file; :func:`slim_fg.benchmark.homesets.home_set_of`).
 
     Returns
     -------
@@ -271,9 +285,15 @@ def run_benchmark(
     started = time.perf_counter()
     out = Path(out_dir)
     check_output_dir(out)
-    specs = plan_episodes(config, n_placements)
+    plan = plan_sweep(config, n_placements, targets=targets_fn)
+    specs = list(plan.specs)
     function = episode_fn if episode_fn is not None else default_episode_fn()
     check_inputs(config, scenes=episode_fn is None)
+    time_models = (
+        {spec.scene: scene_time_model(spec.scene_path) for spec in specs}
+        if episode_fn is None
+        else {}
+    )
     identity = sweep_identity(config, function, n_placements)
     check_executor(config)
     created = not out.exists()
@@ -281,9 +301,20 @@ def run_benchmark(
     try:
         with sweep_lock(out):
             store = EpisodeStore(out / EPISODES_FILE)
-            done, identity, archived = open_sweep(out, store, identity, force_new)
+            extent = plan_extent(specs)
+            done, identity, archived, extended = open_sweep(
+                out, store, identity, force_new, extent
+            )
+            if extended:
+                logger.info("extending the sweep in %s: %s", out, "; ".join(extended))
             write_sweep_config(
-                out, {"slim_fg_version": __version__, **config.to_json(), **identity.to_json()}
+                out,
+                {
+                    "slim_fg_version": __version__,
+                    **config.to_json(),
+                    **identity.to_json(),
+                    "plan_extent": extent,
+                },
             )
             todo = [spec for spec in specs if spec.key not in done]
             n_skipped = len(specs) - len(todo)
@@ -296,17 +327,25 @@ def run_benchmark(
                 logger.info("%s holds %d episodes outside this plan (ignored)", store.path, extra)
             show = sys.stderr.isatty() if progress is None else progress
             failed = _run_and_record(
-                todo, function, config, store, done, len(specs), show, identity
+                todo, function, config, store, done, len(specs), show, identity, time_models
             )
             records = tuple(done[spec.key] for spec in specs if spec.key in done)
             outputs: tuple[Path, ...] = ()
             if report and records:
                 from slim_fg.benchmark.report import write_report
 
-                outputs = tuple(write_report(records, out, scene_paths=scene_paths(specs)))
+                outputs = tuple(
+                    write_report(
+                        records,
+                        out,
+                        scene_paths=scene_paths(specs),
+                        skipped=plan.skipped,
+                        home_sets=home_sets,
+                    )
+                )
     except BaseException:
         if created:
-            _remove_if_unused(out)
+            remove_if_unused(out)
         raise
     return BenchmarkResult(
         out_dir=out,
@@ -319,86 +358,9 @@ def run_benchmark(
         outputs=outputs,
         config_hash=identity.config_hash,
         archived=archived,
+        skipped=plan.skipped,
+        extended=tuple(extended),
     )
-
-
-def open_sweep(
-    out: Path, store: EpisodeStore, identity: SweepIdentity, force_new: bool
-) -> tuple[dict[str, dict], SweepIdentity, Path | None]:
-    """The records already in ``out`` that this run may keep, the identity to store, and the
-    archive folder (``force_new``) or None.
-
-    Raises BenchmarkError if ``out`` holds episodes of another configuration, or episodes
-    without a configuration hash (written by slim-fg 0.x before hashes; they cannot be
-    checked), unless ``force_new``.
-    """
-    stored = read_sweep_config(out)
-    if force_new:
-        old = SweepIdentity.from_json(stored) if stored is not None else None
-        archived = archive_sweep(out, old.config_hash if old is not None else "unhashed")
-        if archived is not None:
-            logger.info("moved the previous sweep in %s to %s", out, archived)
-        return {}, identity, archived
-    with _quiet("slim_fg.benchmark.store"):  # its warnings come once, with the repair below
-        done = store.load(repair=False)  # a refused run changes nothing, not even a cut line
-    if not done:
-        return store.load(repair=True), identity, None
-    old = SweepIdentity.from_json(stored) if stored is not None else None
-    how = (
-        f"to keep them, rerun with the settings stored in {out / CONFIG_FILE}; otherwise give a "
-        f"new --out folder, or add --force-new to move them to {out / ARCHIVE_DIR}/ and start "
-        "afresh"
-    )
-    if old is None:
-        raise BenchmarkError(
-            f"{out} holds {len(done)} episodes recorded without a configuration hash (by an older "
-            f"slim-fg), so they cannot be checked against this run; give a new --out folder, or "
-            f"add --force-new to move them to {out / ARCHIVE_DIR}/ and start afresh"
-        )
-    changes = differences(old, identity)
-    if changes:
-        raise BenchmarkError(
-            f"{out} holds {len(done)} episodes of another configuration ({'; '.join(changes)}); "
-            + how
-        )
-    merged = old.merged(identity)
-    stray = [
-        key
-        for key, record in done.items()
-        if record.get("config_hash") != identity.config_hash
-        or record.get("scene_sha256") != merged.scene_sha256(str(record.get("scene")))
-    ]
-    if stray:
-        raise BenchmarkError(
-            f"{store.path}: {len(stray)} of {len(done)} episodes (e.g. {stray[0]}) carry another "
-            f"configuration hash or scene hash than {out / CONFIG_FILE}; " + how
-        )
-    return store.load(repair=True), merged, None
-
-
-@contextlib.contextmanager
-def _quiet(logger_name: str) -> Iterator[None]:
-    """Hold back the warnings of ``logger_name`` for a while."""
-    quieted = logging.getLogger(logger_name)
-    level = quieted.level
-    quieted.setLevel(logging.ERROR)
-    try:
-        yield
-    finally:
-        quieted.setLevel(level)
-
-
-def _remove_if_unused(out: Path) -> None:
-    """Remove the folder this run created if no episode was recorded in it (a trajectory is
-    written just before its record, so one may be there without it)."""
-    if (out / EPISODES_FILE).exists():
-        return
-    for path in [out / LOCK_FILE, out / CONFIG_FILE, *(out / TRAJECTORY_DIR).glob("*.json")]:
-        with contextlib.suppress(FileNotFoundError):
-            path.unlink()
-    for folder in (out / TRAJECTORY_DIR, out):
-        with contextlib.suppress(OSError):
-            folder.rmdir()
 
 
 def _run_and_record(
@@ -410,6 +372,7 @@ def _run_and_record(
     n_total: int,
     show_progress: bool,
     identity: SweepIdentity,
+    time_models: Mapping[str, Mapping[str, float]],
 ) -> dict[str, str]:
     """Run ``todo``; append each good result to ``store`` and ``done`` as it arrives.
 
@@ -439,6 +402,7 @@ def _run_and_record(
             try:
                 record = make_record(spec, outcome.result, outcome.wall_time_s)
                 record.update(
+                    time_models.get(spec.scene, {}),
                     config_hash=identity.config_hash,
                     scene_sha256=identity.scene_sha256(spec.scene),
                 )

@@ -9,16 +9,20 @@ from __future__ import annotations
 import functools
 import logging
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from slim_fg.benchmark.config import (
+    DEFAULT_TARGETS,
     BenchmarkConfig,
     BenchmarkError,
     EpisodeSpec,
+    MissingTargetError,
     PlacementsFn,
+    TargetsFn,
     episode_seed,
     parse_targets,
     row_target,
@@ -29,7 +33,7 @@ from slim_fg.errors import SlimError
 logger = logging.getLogger(__name__)
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=256)
 def load_scene_cached(scene_path: str) -> Any:
     """``slim_fg.scene.scene_file.load_scene(scene_path)``, loaded once per path and process.
 
@@ -63,10 +67,12 @@ def placement_sets(scene_path: str, target: str) -> tuple[tuple[int, ...], tuple
     except (OSError, ValueError) as exc:  # a loader message without the file's name
         raise _input_error("scene", scene_path, exc) from None
     try:
+        # several instances of the class (two mugs): the first instance's placements; the
+        # others stay in the home during its episodes
         placements = scene.target(target).placements
     except KeyError:
         targets = sorted({o.class_name for o in scene.targets()})
-        raise BenchmarkError(
+        raise MissingTargetError(
             f"{scene_path}: no target of class {target!r}; its targets are {targets}"
         ) from None
     searchable = [k for k, p in enumerate(placements) if p.searchable]
@@ -97,6 +103,27 @@ def scene_placements(scene_path: str, target: str) -> tuple[int, ...]:
             "leave the target out (--targets) or include added placements (--placements all)"
         )
     return own
+
+
+def scene_target_classes(scene_path: str) -> tuple[str, ...]:
+    """The target classes of a scene file (each once, however many instances the home holds):
+    the paper's three first, in :data:`~slim_fg.benchmark.config.DEFAULT_TARGETS` order (so a
+    sweep of the bundled homes keeps Table I's row order), then the others in file order.
+    The paper's three if the scene loader is missing.
+
+    Raises :class:`slim_fg.errors.SceneError` for a bad file.
+    """
+    try:
+        scene = load_scene_cached(scene_path)
+    except ImportError:
+        return DEFAULT_TARGETS
+    except SlimError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise _input_error("scene", scene_path, exc) from None
+    classes = list(dict.fromkeys(o.class_name for o in scene.targets()))
+    paper = [t for t in DEFAULT_TARGETS if t in classes]
+    return (*paper, *(c for c in classes if c not in paper))
 
 
 def scene_added_placements(scene_path: str, target: str) -> tuple[int, ...]:
@@ -145,57 +172,125 @@ def _target_groups(
     return [(False, own)] * bool(own) + [(True, added)] * bool(added)
 
 
+@dataclass(frozen=True)
+class SweepPlan:
+    """The episodes of a sweep and the (home, target) pairs it skipped.
+
+    Attributes
+    ----------
+    specs : every episode, ordered by scene, target (its own placements, then its added ones),
+        trial, then method (trial-major puts the trial-0 episodes, the path figure, first).
+    skipped : ``(scene label, target)`` of each named target a home lacks (``--targets``
+        given): no episode, counted in the report.
+    """
+
+    specs: tuple[EpisodeSpec, ...]
+    skipped: tuple[tuple[str, str], ...] = ()
+
+
+def plan_sweep(
+    config: BenchmarkConfig,
+    n_placements: PlacementsFn = scene_placements,
+    added_placements: PlacementsFn = scene_added_placements,
+    targets: TargetsFn = scene_target_classes,
+) -> SweepPlan:
+    """Every episode of ``config`` (:class:`SweepPlan`).
+
+    Parameters
+    ----------
+    config : the sweep. ``config.targets`` None runs each home's own classes (``targets``);
+        otherwise a home lacking a named class (``n_placements`` raises
+        :class:`~slim_fg.benchmark.config.MissingTargetError`) skips that pair.
+    n_placements : ``(scene_path, target) -> indices or count`` (:data:`PlacementsFn`) of the
+        home's own placements, asked once per (scene, target); trial ``k`` uses
+        ``indices[k mod len(indices)]``. A home with several instances of the class (several
+        target objects of one class, one placement each) is one cell: the first instance's
+        placements, the others present in every episode.
+    added_placements : the same for the added placements; asked only with
+        ``config.placements == "all"``, whose plan adds ``trials`` episodes per method on them
+        (keys, seeds and rows of the target with :data:`~slim_fg.benchmark.config.ADDED_SUFFIX`).
+    targets : ``scene_path -> target classes`` (:data:`TargetsFn`), asked only without
+        ``config.targets``.
+
+    Raises
+    ------
+    FileNotFoundError for a missing scene file; BenchmarkError when no home has a class of
+    ``config.targets`` (the message of the first home's lack) or a home has none of its own.
+    """
+    specs: list[EpisodeSpec] = []
+    skipped: list[tuple[str, str]] = []
+    lacking: dict[str, MissingTargetError] = {}
+    for scene_path in config.scenes:
+        if not Path(scene_path).is_file():
+            raise FileNotFoundError(f"scene file not found: {scene_path}")
+    for scene_path in config.scenes:
+        label = scene_label(scene_path)
+        own_targets = config.targets is None
+        classes = tuple(targets(scene_path)) if own_targets else tuple(config.targets or ())
+        if not classes:
+            raise BenchmarkError(f"{scene_path}: the home has no target object")
+        for target in classes:
+            try:
+                groups = _target_groups(config, scene_path, target, n_placements, added_placements)
+            except MissingTargetError as exc:
+                if own_targets:
+                    raise
+                lacking.setdefault(target, exc)
+                skipped.append((label, target))
+                continue
+            for added, indices in groups:
+                specs += _cell_specs(config, scene_path, label, target, added, indices)
+    found = {spec.target for spec in specs}
+    for target, first in lacking.items():
+        if target not in found:
+            if len(config.scenes) == 1:
+                raise first
+            raise BenchmarkError(
+                f"no home of the {len(config.scenes)} scene files has a target of class "
+                f"{target!r} (e.g. {first})"
+            )
+    return SweepPlan(tuple(specs), tuple(skipped))
+
+
+def _cell_specs(
+    config: BenchmarkConfig,
+    scene_path: str,
+    label: str,
+    target: str,
+    added: bool,
+    indices: Sequence[int],
+) -> list[EpisodeSpec]:
+    """The episodes of one (scene, target row): trials x methods, trial-major."""
+    row = row_target(target, added)
+    specs = []
+    for trial in range(int(config.trials)):
+        seed = episode_seed(int(config.seed), label, row, trial)
+        for method in config.methods:
+            specs.append(
+                EpisodeSpec(
+                    scene_path=scene_path,
+                    scene=label,
+                    target=target,
+                    method=method,
+                    trial=trial,
+                    seed=seed,
+                    placement=indices[trial % len(indices)],
+                    kb_path=config.kb_path,
+                    variant=config.variant,
+                    added=added,
+                )
+            )
+    return specs
+
+
 def plan_episodes(
     config: BenchmarkConfig,
     n_placements: PlacementsFn = scene_placements,
     added_placements: PlacementsFn = scene_added_placements,
+    targets: TargetsFn = scene_target_classes,
 ) -> list[EpisodeSpec]:
-    """Every episode of ``config``, ordered by scene, target (its own placements, then its added
-    ones), trial, then method.
-
-    Parameters
-    ----------
-    config : the sweep.
-    n_placements : ``(scene_path, target) -> indices or count`` (:data:`PlacementsFn`) of the
-        home's own placements, asked once per (scene, target); trial ``k`` uses
-        ``indices[k mod len(indices)]``.
-    added_placements : the same for the added placements; asked only with
-        ``config.placements == "all"``, whose plan adds ``trials`` episodes per method on them
-        (keys, seeds and rows of the target with :data:`~slim_fg.benchmark.config.ADDED_SUFFIX`).
-
-    Returns
-    -------
-    ``len(scenes) * len(targets) * len(methods) * trials`` specs (more with added placements).
-    Trial-major order puts the trial-0 episodes (the path figure) first.
-    """
-    specs = []
-    for scene_path in config.scenes:
-        if not Path(scene_path).is_file():
-            raise FileNotFoundError(f"scene file not found: {scene_path}")
-        label = scene_label(scene_path)
-        for target in config.targets:
-            groups = _target_groups(config, scene_path, target, n_placements, added_placements)
-            for added, indices in groups:
-                row = row_target(target, added)
-                for trial in range(int(config.trials)):
-                    seed = episode_seed(int(config.seed), label, row, trial)
-                    for method in config.methods:
-                        specs.append(
-                            EpisodeSpec(
-                                scene_path=scene_path,
-                                scene=label,
-                                target=target,
-                                method=method,
-                                trial=trial,
-                                seed=seed,
-                                placement=indices[trial % len(indices)],
-                                kb_path=config.kb_path,
-                                variant=config.variant,
-                                added=added,
-                            )
-                        )
-    return specs
-
+    """The episodes of :func:`plan_sweep`, as a list."""
+    return list(plan_sweep(config, n_placements, added_placements, targets).specs)
 
 
 def scene_paths(specs: Iterable[EpisodeSpec]) -> dict[str, str]:
@@ -214,8 +309,9 @@ def check_inputs(config: BenchmarkConfig, scenes: bool = True) -> None:
     """Check every input of ``config`` before the first episode, so a sweep never stops halfway
     for a file the user named: the knowledge base loads, the targets are object classes of
     the vocabulary and, with ``scenes`` (the real episode function; a test's episode function
-    may not read them), every scene file loads and has each target with a searchable placement
-    of its own (or, with ``placements == "all"``, an added one).
+    may not read them), every scene file loads and each of its (home, target) pairs that the
+    plan keeps has a searchable placement of its own (or, with ``placements == "all"``, an
+    added one), and each named target is in some home (:func:`plan_sweep`).
 
     Raises :class:`BenchmarkError` (or the loaders' own :class:`~slim_fg.errors.SlimError`) with
     a one-line message naming the file.
@@ -231,12 +327,21 @@ def check_inputs(config: BenchmarkConfig, scenes: bool = True) -> None:
             load_knowledge_base(kb)
         except (SlimError, OSError, ValueError) as exc:
             raise _input_error("knowledge base", str(kb), exc) from None
-    parse_targets(config.targets)
-    if not scenes:
-        return
-    for path in config.scenes:
-        for target in config.targets:
-            if config.placements == "all":
-                _target_groups(config, path, target, scene_placements, scene_added_placements)
-            else:
-                scene_placements(path, target)
+    if config.targets is not None:
+        parse_targets(config.targets)
+    if scenes:
+        plan_sweep(config)  # loads every scene and checks each (home, target) pair's placements
+
+
+def scene_time_model(scene_path: str) -> dict[str, float]:
+    """The record fields of a scene's time model (``RobotConfig``): ``robot_max_speed_mps``
+    and ``robot_observation_time_s``; empty if the scene cannot be loaded (the report then uses
+    the defaults)."""
+    try:
+        robot = load_scene_cached(scene_path).robot
+    except Exception:  # the plan already reported a bad scene; a test hook's placeholder
+        return {}
+    return {
+        "robot_max_speed_mps": float(robot.max_speed_mps),
+        "robot_observation_time_s": float(robot.observation_time_s),
+    }

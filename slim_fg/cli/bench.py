@@ -15,8 +15,6 @@ from typing import Any
 
 from slim_fg.cli.options import add_relations_option
 
-DEFAULT_TARGETS = "cup,laptop,coffee_machine"
-
 
 def register(subparsers: Any) -> None:
     """Add the ``bench`` subcommand."""
@@ -44,8 +42,10 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--targets",
-        default=DEFAULT_TARGETS,
-        help=f"comma list of target classes, spaces or underscores (default {DEFAULT_TARGETS})",
+        default=None,
+        help="comma list of target classes, spaces or underscores (default: each home's own "
+        "target classes); a home lacking a class skips that (home, target) pair, counted in "
+        "the report",
     )
     parser.add_argument(
         "--methods",
@@ -92,6 +92,16 @@ def register(subparsers: Any) -> None:
         "'slim-fg scene import --add-placements' added (origin: added), in table rows of their "
         "own ('Cup (added)')",
     )
+    parser.add_argument(
+        "--home-set",
+        dest="home_sets",
+        action="append",
+        default=[],
+        metavar="NAME=GLOB",
+        help="report the scene files matching GLOB (their path, or file name for a GLOB without "
+        "'/') as home set NAME (repeatable; first match wins; default: the folder holding each "
+        "scene file)",
+    )
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.add_argument(
         "--force-new",
@@ -103,21 +113,24 @@ def register(subparsers: Any) -> None:
     # For tests and dry runs: the episode / placements functions as "module:function".
     parser.add_argument("--episode-fn", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--placements-fn", default=None, help=argparse.SUPPRESS)
+    parser.add_argument("--targets-fn", default=None, help=argparse.SUPPRESS)
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Handle ``slim-fg bench``."""
-    from slim_fg.benchmark.config import BenchmarkConfig, parse_methods, parse_targets
+    from slim_fg.benchmark.config import BenchmarkConfig, parse_methods, parse_targets, scene_label
     from slim_fg.benchmark.harness import load_callable, run_benchmark
-    from slim_fg.benchmark.plan import scene_placements
+    from slim_fg.benchmark.homesets import home_set_of, parse_home_set
+    from slim_fg.benchmark.plan import scene_placements, scene_target_classes
+    from slim_fg.benchmark.store import CONFIG_FILE, EPISODES_FILE
     from slim_fg.paths import default_scene_path
     from slim_fg.search.variants import parse_variant, with_relations
 
     scenes = tuple(args.scenes) if args.scenes else (str(default_scene_path()),)
     config = BenchmarkConfig(
         scenes=scenes,
-        targets=parse_targets(args.targets),
+        targets=parse_targets(args.targets) if args.targets is not None else None,
         methods=parse_methods(args.methods),
         trials=args.trials,
         seed=args.seed,
@@ -130,11 +143,29 @@ def run(args: argparse.Namespace) -> int:
     )
     episode_fn = load_callable(args.episode_fn) if args.episode_fn else None
     placements = load_callable(args.placements_fn) if args.placements_fn else scene_placements
+    targets = load_callable(args.targets_fn) if args.targets_fn else scene_target_classes
+    rules = [parse_home_set(text) for text in args.home_sets]
+    home_sets = {scene_label(path): home_set_of(path, rules) for path in scenes}
     result = run_benchmark(
-        config, args.out, episode_fn=episode_fn, n_placements=placements, force_new=args.force_new
+        config,
+        args.out,
+        episode_fn=episode_fn,
+        n_placements=placements,
+        force_new=args.force_new,
+        targets_fn=targets,
+        home_sets=home_sets,
     )
     if result.archived is not None:
         print(f"moved the previous sweep to {result.archived}")
+    if result.extended:
+        print(f"extended the sweep in {result.out_dir}: {'; '.join(result.extended)}")
+    if result.skipped:
+        pairs = ", ".join(f"{scene}: {target}" for scene, target in result.skipped[:5])
+        more = f", and {len(result.skipped) - 5} more" if len(result.skipped) > 5 else ""
+        print(
+            f"skipped {len(result.skipped)} (home, target) pair(s) whose home lacks the class "
+            f"({pairs}{more})"
+        )
     print(
         f"{len(result.records)} of {result.n_planned} episodes recorded "
         f"({result.n_run} run now, {result.n_skipped} already done) in {result.wall_time_s:.1f} s"
@@ -142,6 +173,9 @@ def run(args: argparse.Namespace) -> int:
     speed = planning_summary(result.records)
     if speed:
         print(speed)
+    if result.n_run:
+        print(f"appended {result.n_run} record(s) to {result.out_dir / EPISODES_FILE}")
+    print(f"wrote {result.out_dir / CONFIG_FILE}")
     for path in result.outputs:
         print(f"wrote {path}")
     if result.failed:
