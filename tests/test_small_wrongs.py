@@ -45,3 +45,52 @@ def test_a_camera_in_a_wall_or_off_the_map_raises(sample_world, T, message):
 def test_a_camera_over_free_floor_is_accepted(sample_world):
     observation = sample_world.observation(_at(0.6, 0.6, 1.2), [])
     assert np.allclose(observation.camera_pose[:3, 3], [0.6, 0.6, 1.2])
+
+
+# --- an interrupt is one line and exit 130, wherever it lands --------------------------------
+SWALLOWED = r"""
+import signal, sys, time
+import slim_fg.cli.search as search
+
+def command(args):
+    class Figure:  # as matplotlib's objects do: work in a finaliser
+        def __del__(self):
+            signal.raise_signal(signal.SIGINT)  # Ctrl-C lands here, where Python cannot raise
+            sum(range(1000))
+    Figure()
+    time.sleep(20)  # without the re-sent interrupt the command would run on (and exit 0)
+    return 0
+
+search._cmd_search = command
+sys.argv = ["slim-fg", "search"]
+from slim_fg.cli.main import main
+sys.exit(main())
+"""
+
+EARLY = r"""
+import signal, sys
+import slim_fg.cli.main as cli
+
+real = cli.build_parser
+def build():
+    signal.raise_signal(signal.SIGINT)  # Ctrl-C while the parser is built
+    return real()
+cli.build_parser = build
+sys.argv = ["slim-fg", "search"]
+sys.exit(cli.main())
+"""
+
+
+@pytest.mark.parametrize(("script", "line"), [(SWALLOWED, "slim-fg search: interrupted"),
+                                              (EARLY, "slim-fg: interrupted")])
+def test_an_interrupt_prints_one_line_and_exits_130(script, line):
+    import subprocess
+    import sys
+    import time
+
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=60, check=False)
+    assert done.returncode == 130, done.stderr
+    assert done.stderr == line + "\n"  # no "Exception ignored in" traceback
+    assert time.monotonic() - t0 < 15  # interrupted, not run to its end

@@ -247,17 +247,85 @@ def _warnings_one_line(prefix: str) -> Iterator[None]:
 _MAIN_PID: list[int] = []
 
 
+#: When the interrupt being handled came (time.monotonic() [s]); later ones wait for its clean-up.
+_INTERRUPTED: list[float] = []
+#: Seconds a second interrupt is ignored after the first (a stuck clean-up can still be
+#: interrupted after this).
+GRACE_S = 3.0
+#: Seconds after a swallowed interrupt (:func:`_reraise_swallowed`) before it is sent again.
+RESEND_DELAY_S = 0.05
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
-    """SIGTERM in the CLI process: unwind like Ctrl-C. In a forked worker: die as by default."""
+    """Ctrl-C or SIGTERM in the CLI process: unwind (KeyboardInterrupt) once; a second signal
+    within :data:`GRACE_S` of the first is ignored, so the clean-up of half-written files
+    finishes and one line is printed. In a forked worker: die as by default."""
     if _MAIN_PID and os.getpid() != _MAIN_PID[0]:
         signal.signal(signum, signal.SIG_DFL)
         os.kill(os.getpid(), signum)
         return
+    import time
+
+    now = time.monotonic()
+    if _INTERRUPTED and now - _INTERRUPTED[0] < GRACE_S:
+        return
+    _INTERRUPTED[:] = [now]
     raise KeyboardInterrupt
+
+
+def _reraise_swallowed(previous: Any) -> Any:
+    """A ``sys.unraisablehook`` for interrupts Python cannot propagate.
+
+    An interrupt that lands in a finaliser or a callback (matplotlib's figure and font
+    clean-up run in ``__del__``) would print ``Exception ignored in ...`` with a traceback and
+    be lost, the command running on. Instead nothing is printed and the signal is sent again
+    to the main thread a moment later, where it unwinds the command as usual.
+    """
+    import threading
+
+    main_thread = threading.main_thread().ident
+
+    def hook(unraisable: Any) -> None:
+        if unraisable.exc_type is None or not issubclass(unraisable.exc_type, KeyboardInterrupt):
+            previous(unraisable)
+            return
+        _INTERRUPTED.clear()
+        if main_thread is not None:
+            timer = threading.Timer(RESEND_DELAY_S, signal.pthread_kill, (main_thread, signal.SIGINT))
+            timer.daemon = True
+            timer.start()
+
+    return hook
+
+
+def _install_signal_handlers() -> None:
+    """Ctrl-C and ``kill PID`` unwind the CLI process (temporary files removed), exit 130."""
+    _MAIN_PID[:] = [os.getpid()]
+    _INTERRUPTED.clear()
+    signal.signal(signal.SIGINT, _raise_interrupt)
+    if hasattr(signal, "SIGTERM"):
+        signal.signal(signal.SIGTERM, _raise_interrupt)
+    if hasattr(signal, "pthread_kill"):
+        sys.unraisablehook = _reraise_swallowed(sys.unraisablehook)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``slim-fg`` with ``argv`` (default ``sys.argv[1:]``); return the exit status."""
+    if argv is None:  # the console script: the signals are ours from the start
+        _install_signal_handlers()
+    try:
+        status = _main(argv)
+    except KeyboardInterrupt:  # while the parser was built, before a command ran
+        _error("slim-fg", "interrupted", kind="")
+        status = EXIT_INTERRUPTED
+    if argv is None:  # done: an interrupt while the interpreter shuts down changes nothing
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        if hasattr(signal, "SIGTERM"):
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    return status
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(list(argv) if argv is not None else None)
@@ -268,10 +336,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     prefix = f"slim-fg {_command_name(args)}"
-    if argv is None and hasattr(signal, "SIGTERM"):
-        # kill PID: clean up like Ctrl-C (temporary files removed), exit 130
-        _MAIN_PID[:] = [os.getpid()]
-        signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         from slim_fg.io_utils import all_or_nothing
 
@@ -286,7 +350,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ExitStatus as exc:
         return exc.status
     except KeyboardInterrupt:
-        print(f"{prefix}: interrupted", file=sys.stderr)
+        _error(prefix, "interrupted", kind="")
         return EXIT_INTERRUPTED
     except SlimError as exc:
         _error(prefix, str(exc))
