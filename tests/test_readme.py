@@ -14,28 +14,11 @@ import shlex
 from pathlib import Path
 
 import pytest
-
-from slim_fg.cli.main import main
+from doc_blocks import LINKED, commands, fenced_blocks, run_command, scratch_repo
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
-
-_BLOCK = re.compile(
-    r"(?:<!--\s*readme-test:\s*(?P<mark>[^>]*?)\s*-->\s*\n)?```(?P<lang>bash|python)\n(?P<body>.*?)```",
-    re.S,
-)
-
-
-def _blocks() -> list[tuple[int, str, str, str]]:
-    text = README.read_text(encoding="utf-8")
-    out = []
-    for m in _BLOCK.finditer(text):
-        line = text.count("\n", 0, m.start("body"))
-        out.append((line, m.group("lang"), m.group("body"), m.group("mark") or ""))
-    return out
-
-
-BLOCKS = _blocks()
+BLOCKS = fenced_blocks(README)
 
 
 def test_readme_has_blocks_and_marks_say_why():
@@ -47,26 +30,13 @@ def test_readme_has_blocks_and_marks_say_why():
 
 @pytest.fixture
 def scratch(tmp_path, monkeypatch):
-    for name in ("maps", "knowledge", "tests"):
-        (tmp_path / name).symlink_to(ROOT / name)
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv("MPLBACKEND", "Agg")
-    return tmp_path
-
-
-def _commands(body: str) -> list[list[str]]:
-    argvs = []
-    for raw in body.replace("\\\n", " ").splitlines():
-        argv = shlex.split(raw, comments=True)
-        if argv:
-            argvs.append(argv)
-    return argvs
+    return scratch_repo(tmp_path, monkeypatch)
 
 
 PYTHON = [(line, body) for line, lang, body, mark in BLOCKS if not mark and lang == "python"]
 #: Bash lines one by one (they do not depend on each other), so that test workers share them.
 BASH = [(line, argv) for line, lang, body, mark in BLOCKS if not mark and lang == "bash"
-        for argv in _commands(body)]
+        for argv in commands(body)]
 
 
 @pytest.mark.parametrize(("line", "body"), PYTHON, ids=[f"README.md:{b[0]}" for b in PYTHON])
@@ -76,12 +46,11 @@ def test_readme_python_block_runs(scratch, line, body):
 
 @pytest.mark.parametrize(("line", "argv"), BASH, ids=[" ".join(a[1:3]) for _l, a in BASH])
 def test_readme_command_runs(scratch, capsys, line, argv):
-    assert argv[0] == "slim-fg", f"README.md:{line}: only slim-fg commands run here: {argv}"
-    code = main(argv[1:])
+    code = run_command(argv, f"README.md:{line}")
     allowed = (0, 1) if argv[1] == "search" else (0,)
     assert code in allowed, f"{shlex.join(argv)}: exit {code}\n{capsys.readouterr().err}"
     # a user running the README's lines in a clone gets their outputs under out/ (ignored by git)
-    left = sorted(p.name for p in scratch.iterdir() if p.name not in ("maps", "knowledge", "tests"))
+    left = sorted(p.name for p in scratch.iterdir() if p.name not in LINKED)
     assert left in ([], ["out"]), f"README.md:{line}: writes outside out/: {left}"
 
 
@@ -90,7 +59,7 @@ def test_readme_names_only_files_that_exist():
     written = set()
     for _l, lang, body, _m in BLOCKS:
         if lang == "bash":
-            for argv in _commands(body):
+            for argv in commands(body):
                 for flag in ("--out", "--json", "--plot", "--gif"):
                     k = argv.index(flag) if flag in argv else -1
                     if 0 <= k < len(argv) - 1:
