@@ -44,7 +44,8 @@ def test_exact_ranks(tiny_kb: Path) -> None:
 
 def test_cli_json(tiny_kb: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "eval.json"
-    assert main(["kb", "eval", "--scene", str(SCENE), "--kb", str(tiny_kb), "--json", str(out)]) == 0
+    assert main(["kb", "eval", "--scene", str(SCENE), "--kb", str(tiny_kb), "--json", str(out),
+                 "--model", "placement"]) == 0
     data = json.loads(out.read_text())
     assert set(data["overall"]) == {"support_top1", "support_top3", "room_top1", "mrr", "mean_log_p", "n"}
     assert set(data["scenes"]) == {"kb_eval_tiny"} and len(data["rows"]) == 3
@@ -84,3 +85,75 @@ def test_added_placements_are_never_scored(tiny_kb: Path, tmp_path: Path) -> Non
     result = evaluate_kb([scene], tiny_kb)
     got = [(r.object, r.placement, r.support_class) for r in result.rows]
     assert got == [("cup", 0, "counter"), ("cup", 1, "desk"), ("laptop", 0, "desk")]
+
+
+# --- the home-conditioned model over sets of homes --------------------------------------------------
+def test_home_rows_by_hand(tiny_kb: Path) -> None:
+    import math
+
+    from slim_fg.benchmark.kb_homes import home_rows
+    from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.relation_graph.placement_model import DEFAULT_PLACEMENT_CONFIG, PlacementModel
+
+    model = PlacementModel(load_knowledge_base(tiny_kb), DEFAULT_PLACEMENT_CONFIG)
+    laptop, *rows = home_rows(load_scene(SCENE), model)  # scene order: the laptop landmark first
+    assert [(r.object_class, r.support_class, r.room_class) for r in (*rows, laptop)] == [
+        ("cup", "counter", "kitchen"), ("cup", "desk", "bedroom"), ("laptop", "desk", "bedroom")]
+    # the supports: the counter (kitchen), the desk and the laptop (bedroom), one instance each:
+    # P(room, class) = P(room) P(class | room) / the sum over the three
+    k = model.room("cup")["kitchen"] * model.support("cup", "kitchen")["counter"]
+    b = model.room("cup")["bedroom"] * model.support("cup", "bedroom")["desk"]
+    lap = model.room("cup")["bedroom"] * model.support("cup", "bedroom")["laptop"]
+    assert rows[0].log_p == pytest.approx(math.log(k / (k + b + lap)))
+    assert rows[1].log_p == pytest.approx(math.log(b / (k + b + lap)))
+    assert (rows[0].room_rank, rows[1].room_rank) == ((1, 2) if k > b + lap else (2, 1))
+    assert rows[0].support_rank == 1 and rows[0].n_support_classes == 1
+    assert rows[1].support_rank == (1 if b > lap else 2) and rows[1].n_support_classes == 2
+    assert sum(rows[0].cell_p) == pytest.approx(1.0) and rows[0].cell_hit >= 0
+
+
+def test_reliability_and_intervals_analytic() -> None:
+    from slim_fg.benchmark.kb_homes import HomeRow, reliability, score_rows
+
+    def row(home: str, p: tuple[float, ...], hit: int, rank: int) -> HomeRow:
+        return HomeRow(home, "cup", "target", "desk", "bedroom", rank, 2, 1, 2, math.log(p[hit]), p, hit)
+
+    import math
+
+    rows = [row("a", (0.75, 0.25), 0, 1), row("a", (0.75, 0.25), 1, 2), row("b", (0.15, 0.85), 1, 1)]
+    table = reliability(rows)
+    # cells: 0.75 (hit), 0.25 (miss), 0.75 (miss), 0.25 (hit), 0.15 (miss), 0.85 (hit)
+    n = table["n"]
+    assert n[7] == 2 and n[2] == 2 and n[1] == 1 and n[8] == 1
+    expected = (2 * abs(0.5 - 0.75) + 2 * abs(0.5 - 0.25) + 1 * 0.15 + 1 * 0.15) / 6
+    assert table["ece"][0] == pytest.approx(expected)
+    scores = score_rows(rows)
+    assert scores.values["support_top1"] == pytest.approx(2 / 3) and scores.homes == 2
+    assert scores == score_rows(rows)  # fixed seed
+    for m in scores.values:
+        assert scores.low[m] <= scores.values[m] + 1e-12 and scores.values[m] <= scores.high[m] + 1e-12
+    # two homes: a resample is (a, a), (a, b), (b, a) or (b, b): top-1 1/2, 2/3, 2/3 or 1
+    assert scores.low["support_top1"] == pytest.approx(0.5) and scores.high["support_top1"] == pytest.approx(1.0)
+
+
+def test_cli_home_sets(tiny_kb: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    other = tmp_path / "b"
+    other.mkdir()
+    (other / "copy.yaml").write_text(SCENE.read_text().replace("name: kb_eval_tiny", "name: copy"))
+    out, png = tmp_path / "e.json", tmp_path / "e.png"
+    args = ["kb", "eval", "--scene", str(SCENE), "--scene", str(other / "copy.yaml"), "--kb", str(tiny_kb),
+            "--json", str(out), "--plot", str(png)]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert "home set kb: 1 home(s), 3 placement(s)" in printed and "home set b:" in printed
+    assert f"wrote {out}" in printed and f"wrote {png}" in printed and png.stat().st_size > 1000
+    data = json.loads(out.read_text())
+    assert [s["name"] for s in data["sets"]] == ["kb", "b"]
+    first = data["sets"][0]
+    assert set(first["per_class"]) == {"cup", "laptop"} and len(first["rows"]) == 3
+    assert first["scores"] == data["sets"][1]["scores"] | {"homes": 1}
+    assert main([*args, "--exclude-sources", "procthor"]) == 0
+    without = json.loads(out.read_text())
+    assert without["excluded_sources"] == ["procthor"]
+    assert without["sets"][0]["rows"][0]["log_p"] != first["rows"][0]["log_p"]
+    assert main(["kb", "eval", "--scene", str(SCENE), "--model", "plain", "--plot", str(png)]) == 2

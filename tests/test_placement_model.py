@@ -148,3 +148,107 @@ def test_bundled_kb_laptop_room_ranking_does_not_depend_on_the_entities():
     b = [m_apt.belief("laptop", r)[Relation.IN] for r in rooms]
     assert list(np.argsort(a)) == list(np.argsort(b))
     np.testing.assert_allclose(a, b)
+
+
+# --- the model conditioned on one home -----------------------------------------------------------
+from slim_fg.relation_graph.home_placement import (  # noqa: E402
+    HomeModelConfig,
+    HomeSupports,
+    home_placement,
+    room_scores,
+)
+
+#: A toy home: a kitchen with two tables, two bedrooms (one with a desk and a table, one with
+#: nothing), areas in m^2.
+TOY = HomeSupports(
+    ids=("t1", "t2", "d1", "t3"),
+    classes=("table", "table", "desk", "table"),
+    rooms=("k", "k", "b1", "b1"),
+    room_classes=("kitchen", "kitchen", "bedroom", "bedroom"),
+    area=np.array([1.0, 3.0, 1.0, 1.0]),
+    all_rooms=(("k", "kitchen"), ("b1", "bedroom"), ("b2", "bedroom")),
+)
+
+
+def _brute_force_rejection(model: PlacementModel) -> dict[str, float]:
+    """Enumerate "pick (r, c) from P(r | cup) P(c | cup, r), a room of class r uniformly, an
+    instance of c there uniformly; start again if there is none" and condition on success."""
+    mass = dict.fromkeys(TOY.ids, 0.0)
+    for r in ("kitchen", "bedroom"):
+        rooms = [rid for rid, rc in TOY.all_rooms if rc == r]
+        for c, p_c in model.support("cup", r).items():
+            p = model.room("cup")[r] * p_c
+            for rid in rooms:
+                here = [k for k in range(len(TOY)) if TOY.rooms[k] == rid and TOY.classes[k] == c]
+                for k in here:
+                    mass[TOY.ids[k]] += p / len(rooms) / len(here)
+    total = sum(mass.values())
+    return {k: v / total for k, v in mass.items()}
+
+
+def test_home_model_is_the_rejection_sampler_at_kappa_0():
+    model = PlacementModel(_kb(), CONFIG)
+    p = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=0.0))
+    expected = _brute_force_rejection(model)
+    np.testing.assert_allclose(p, [expected[i] for i in TOY.ids], rtol=1e-12)
+    assert p.sum() == pytest.approx(1.0)
+    # by hand: kitchen 0.6 x table 1 split over 2 tables; bedroom 0.4 x (desk 0.8 | table 0.2) / 2 rooms
+    raw = np.array([0.3, 0.3, 0.4 * 0.8 / 2, 0.4 * 0.2 / 2])
+    np.testing.assert_allclose(p, raw / raw.sum())
+
+
+def test_home_model_instances_and_sizes():
+    model = PlacementModel(_kb(), CONFIG)
+    per_instance = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0))
+    raw = np.array([0.6, 0.6, 0.4 * 0.8, 0.4 * 0.2])  # every instance a place of its own
+    np.testing.assert_allclose(per_instance, raw / raw.sum())
+    sized = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0, size_exponent=1.0))
+    # the home's tables have mean area 5/3: each weighs its area / (5/3); the desk is alone
+    raw = np.array([0.6 * 0.6, 0.6 * 1.8, 0.4 * 0.8, 0.4 * 0.2 * 0.6])
+    np.testing.assert_allclose(sized, raw / raw.sum())
+    hot = home_placement(model, "cup", TOY, HomeModelConfig(temperature=2.0))
+    np.testing.assert_allclose(hot, np.sqrt(per_instance) / np.sqrt(per_instance).sum())
+    rooms = room_scores(per_instance, TOY, ("kitchen", "bedroom"))
+    assert rooms["kitchen"] + rooms["bedroom"] == pytest.approx(1.0)
+    assert home_placement(model, "cup", TOY, exclude="t1")[0] == 0.0
+
+
+def test_home_model_room_follows_the_supports_the_home_has():
+    """A home whose only desk is in the bedroom and whose kitchen has none: the laptop-like
+    preference for desks moves the room toward the bedroom (what no class-level model can do)."""
+    model = PlacementModel(_kb(), CONFIG)
+    no_kitchen_table = HomeSupports(("d1",), ("desk",), ("b1",), ("bedroom",), np.ones(1),
+                                    (("k", "kitchen"), ("b1", "bedroom")))
+    p = home_placement(model, "cup", no_kitchen_table)
+    assert room_scores(p, no_kitchen_table, ("kitchen", "bedroom")) == {"kitchen": 0.0, "bedroom": 1.0}
+
+
+def test_counted_placements_given_the_room_and_no_double_counting():
+    """Count sources sharpen P(s | o, r); ProcTHOR's receptacle counts and AI2-THOR's placements
+    (counted from the same rooms) never both count."""
+    kb = _kb()
+    k = len(CLASSES)
+    cup, desk, table, kitchen, bedroom = range(k)
+    n = np.zeros((k, k, k))
+    n[cup, bedroom, table] = 30.0
+    kb.room_support["ithor"] = RoomSupportVotes(n, np.where(n > 0, 30.0, 0.0))
+    config = PlacementModelConfig(source_weights={}, support_pseudocount=1e-9, room_pseudocount=1e-9,
+                                  housekeep_weight=0.0, conditional_weights={"ithor": 1.0},
+                                  conditional_pseudocount=10.0)
+    model = PlacementModel(kb, config)
+    # (30 placements on the table + 10 x P_pair(table | cup, bedroom) = 0) / (30 + 10)
+    assert model.support("cup", "bedroom")["table"] == pytest.approx(30.0 / 40.0)
+    assert model.support("cup", "bedroom")["desk"] == pytest.approx(10.0 / 40.0)
+    # the same pairwise counts under the names procthor and ithor: with both weighed, once
+    pair = np.zeros((k, k, 6))
+    pair[cup, desk, Relation.ON] = 40.0
+    pair[cup, kitchen, Relation.IN] = 5.0
+    both = _KB(np.zeros((k, k, 6)), {}, source_counts={"procthor": pair, "ithor": pair})
+    alone = _KB(np.zeros((k, k, 6)), {}, source_counts={"ithor": pair})
+    weights = {"procthor": 1.0, "ithor": 1.0}
+    m_both = PlacementModel(both, PlacementModelConfig(source_weights=weights))
+    m_alone = PlacementModel(alone, PlacementModelConfig(source_weights=weights))
+    np.testing.assert_allclose(m_both.support_given_object, m_alone.support_given_object)
+    assert not np.allclose(m_both.direct_room, m_alone.direct_room)  # the room scores are another table
+    np.testing.assert_allclose(PlacementModel(both, PlacementModelConfig(source_weights=weights).without(["ithor"]))
+                               .support_given_object, m_alone.support_given_object)

@@ -122,14 +122,23 @@ def register(subparsers: Any) -> None:
             "the search's class-level relation marginals (the placement model by default)."
         ),
     )
-    evaluate.add_argument("--scene", nargs="+", required=True, metavar="S", help="scene files")
+    evaluate.add_argument("--scene", nargs="+", action="append", required=True, metavar="S",
+                          help="scene files of one set of homes (repeat --scene for several sets: "
+                               "--scene maps/virtualhome/*.yaml --scene homes/dev/*.yaml)")
     evaluate.add_argument("--kb", default=None, metavar="KB.json", help="KB file (default: bundled)")
     evaluate.add_argument("--json", default=None, metavar="OUT", help="also write the scores as JSON")
     evaluate.add_argument("--jobs", type=bounded_int(1, 256), default=2, metavar="N",
                           help="worker processes, 1..256 (default: 2)")
-    evaluate.add_argument("--model", choices=("placement", "clamped", "plain"), default="placement",
-                          help="relation model: placement (the search's, default), clamped (the "
-                               "paper's graph, the object's room clamped), plain (one BP run)")
+    evaluate.add_argument("--model", choices=("home", "placement", "clamped", "plain"), default="home",
+                          help="home (default): the placement model conditioned on each home, per "
+                               "set of homes with intervals over homes, per class and calibration; "
+                               "placement (the search's class-level rows), clamped (the paper's graph, "
+                               "the object's room clamped), plain (one BP run): the per-scene table")
+    evaluate.add_argument("--exclude-sources", default=None, metavar="S,S",
+                          help="score the KB without these sources (e.g. procthor,ithor,homes: no "
+                               "ProcTHOR-derived source); the placement model weighs them 0")
+    evaluate.add_argument("--plot", default=None, metavar="OUT.png",
+                          help="home model: reliability diagrams and per-class scores (PNG)")
     evaluate.set_defaults(func=_eval)
 
     _m: Any
@@ -337,6 +346,8 @@ EVAL_LEGEND: tuple[str, ...] = (
 
 
 def _eval(args: argparse.Namespace) -> int:
+    if args.model == "home":
+        return _eval_homes(args)
     from pathlib import Path
 
     from slim_fg.benchmark.kb_eval import evaluate_kb
@@ -349,7 +360,9 @@ def _eval(args: argparse.Namespace) -> int:
         check_output_path(args.json, "--json")
     kb_path = Path(args.kb) if args.kb is not None else None
     load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
-    scenes = [load_scene(p) for p in args.scene]
+    if args.plot is not None or args.exclude_sources is not None:
+        raise SceneError("--plot and --exclude-sources apply to --model home only")
+    scenes = [load_scene(p) for group in args.scene for p in group]
     try:
         result = evaluate_kb(scenes, kb_path, jobs=args.jobs, relation_model=args.model)
     except ValueError as exc:
@@ -368,4 +381,71 @@ def _eval(args: argparse.Namespace) -> int:
         with atomic_write(Path(args.json), "w") as handle:
             text = json.dumps(finite_or_null(result.to_json()), indent=1, allow_nan=False)
             handle.write(text + "\n")
+        print(f"wrote {args.json}")
     return 0
+
+
+def _set_name(paths: list[str], k: int) -> str:
+    """A home set's name: the folder its files share, else ``set K``."""
+    from pathlib import Path
+
+    parents = {Path(p).resolve().parent.name for p in paths}
+    return parents.pop() if len(parents) == 1 else f"set {k + 1}"
+
+
+def _eval_homes(args: argparse.Namespace) -> int:
+    """``kb eval --model home``: the home-conditioned placement model per set of homes."""
+    from pathlib import Path
+
+    from slim_fg.benchmark.kb_homes import evaluate_home_set, table_lines
+    from slim_fg.errors import SceneError
+    from slim_fg.io_utils import atomic_write, check_output_path, finite_or_null
+    from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.knowledge_base.sources import parse_sources
+    from slim_fg.relation_graph.placement_model import DEFAULT_PLACEMENT_CONFIG, PlacementModel
+    from slim_fg.scene.scene_file import load_scene
+
+    for option in ("json", "plot"):
+        if getattr(args, option) is not None:
+            check_output_path(getattr(args, option), f"--{option}")
+    excluded = parse_sources(args.exclude_sources) if args.exclude_sources is not None else ()
+    kb = load_knowledge_base(Path(args.kb) if args.kb is not None else None)
+    model = PlacementModel(kb, DEFAULT_PLACEMENT_CONFIG.without(excluded))
+    names = [_set_name(group, k) for k, group in enumerate(args.scene)]
+    if len(set(names)) < len(names):
+        names = [f"{n} ({k + 1})" for k, n in enumerate(names)]
+    results = []
+    for name, group in zip(names, args.scene):
+        scenes = [load_scene(p) for p in group]
+        homes = [s.name for s in scenes]
+        if len(set(homes)) < len(homes):
+            raise SceneError(f"--scene ({name}): scene names must be unique within a set")
+        results.append(evaluate_home_set(name, scenes, model))
+    print(f"knowledge base {kb.name!r}" + (f" without {', '.join(excluded)}" if excluded else ""))
+    for result in results:
+        for line in table_lines(result):
+            print(line)
+    for line in HOME_LEGEND:
+        print(line)
+    if args.json is not None:
+        payload = {"kb": kb.name, "excluded_sources": list(excluded), "sets": [r.to_json() for r in results]}
+        with atomic_write(Path(args.json), "w") as handle:
+            handle.write(json.dumps(finite_or_null(payload), indent=1, allow_nan=False) + "\n")
+        print(f"wrote {args.json}")
+    if args.plot is not None:
+        from slim_fg.benchmark.kb_homes_plot import plot_home_sets
+
+        plot_home_sets(results, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+#: What the columns of ``kb eval --model home`` mean.
+HOME_LEGEND: tuple[str, ...] = (
+    "rows: every own placement of a target, every small object of the home, every small landmark on a support;",
+    "  P(support instance | object class, home) from the placement model conditioned on the home (docs/knowledge_base.md);",
+    "  room top-1 = the true room class has the largest P(room class) among the home's room classes;",
+    "  support top-1 / top-3 / MRR = rank of the true support class among the classes standing in the true room;",
+    "  mean log p = mean ln P(true room, true support class) (floored at 1e-6; 0 is best);",
+    "  95% interval: homes resampled with replacement (2000 times, seed 0); ECE: 10 equal bins.",
+)

@@ -15,6 +15,14 @@ the conditional votes of Housekeep) and :class:`PlacementModelConfig`. Output:
   ``p`` = plausible votes / judged votes, weighted ``w`` (:attr:`housekeep_weight`);
 * ``P(r | o)``: ``l P_direct(r | o) + (1 - l) sum_s P(s | o) P(r | s)``, the object's own room
   counts mixed with the rooms of its supports (``l`` = :attr:`room_direct_weight`).
+* Placements counted per room (AI2-THOR's scenes, BEHAVIOR-1K, homes: the count sources'
+  conditional tables, ``n_src(o, r, s)``) sharpen ``P(s | o, r)``:
+  ``(sum_src v_src n_src(o, r, s) + k P_pair(s | o, r)) / (sum_src v_src n_src(o, r) + k)``
+  (``v`` = :attr:`conditional_weights`, ``k`` = :attr:`conditional_pseudocount`).
+
+No source is counted twice: ProcTHOR's ``receptacles.json`` was counted from the same iTHOR rooms
+as AI2-THOR's placements, so when both weigh > 0 ProcTHOR's object-on-receptacle counts are left
+out (its room scores, another table, stay); a file given twice to ``kb build`` is mined once.
 
 The counts are the KB's per-source counts weighted by :attr:`PlacementModelConfig.source_weights`
 (Housekeep's pairwise counts, e.g. "receptacle In room", are one of them). Constants are chosen
@@ -54,6 +62,9 @@ class PlacementModelConfig:
     room_pseudocount : ``b``, counts spread evenly over the room classes.
     housekeep_weight : ``w``, the weight of Housekeep's P(s | o, r) where it judged (o, r).
     room_direct_weight : ``l``, the weight of the object's own room counts in P(r | o).
+    conditional_weights : ``v``, source -> weight of its per-room placement counts in
+        P(s | o, r) (count sources only: ithor, bddl, homes; unlisted: 0).
+    conditional_pseudocount : ``k``, how many placements the pairwise P_pair(s | o, r) weighs.
     """
 
     source_weights: Mapping[str, float] = field(
@@ -63,9 +74,28 @@ class PlacementModelConfig:
     room_pseudocount: float = 10.0
     housekeep_weight: float = 0.0
     room_direct_weight: float = 1.0
+    conditional_weights: Mapping[str, float] = field(default_factory=dict)
+    conditional_pseudocount: float = 10.0
+
+    def without(self, sources: Sequence[str]) -> PlacementModelConfig:
+        """The same constants with ``sources`` weighing 0 everywhere (``kb eval --exclude-sources``)."""
+        from dataclasses import replace
+
+        drop = set(sources)
+        return replace(
+            self,
+            source_weights={s: (0.0 if s in drop else w) for s, w in self.source_weights.items()},
+            conditional_weights={s: (0.0 if s in drop else w) for s, w in self.conditional_weights.items()},
+            housekeep_weight=0.0 if "housekeep" in drop else self.housekeep_weight,
+        )
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "source_weights", dict(sorted(self.source_weights.items())))
+        object.__setattr__(self, "conditional_weights", dict(sorted(self.conditional_weights.items())))
+        if not float(self.conditional_pseudocount) > 0.0:
+            raise ValueError(f"PlacementModelConfig.conditional_pseudocount must be > 0, got {self.conditional_pseudocount}")
+        if any(not (np.isfinite(w) and w >= 0) for w in self.conditional_weights.values()):
+            raise ValueError("PlacementModelConfig.conditional_weights must be finite and >= 0")
         for name in ("support_pseudocount", "room_pseudocount"):
             if not float(getattr(self, name)) > 0.0:
                 raise ValueError(f"PlacementModelConfig.{name} must be > 0, got {getattr(self, name)}")
@@ -119,7 +149,9 @@ class PlacementModel:
         self.pairwise_support_given_room = joint / np.maximum(joint.sum(axis=2, keepdims=True), 1e-300)
         #: (O, R, O) Housekeep's P_hk(s | o, r) and (O, R) where it judged (o, r); None without it
         self.housekeep_support_given_room, self.housekeep_covered = self._housekeep_table()
-        self.support_given_room = self._with_housekeep(self.pairwise_support_given_room)
+        #: (O, R, O) the count sources' weighted per-room placements n(o, r, s)
+        self.room_placements = self._room_placements()
+        self.support_given_room = self._with_counts(self._with_housekeep(self.pairwise_support_given_room))
         via_support = self.support_given_object @ self.direct_room  # (O, R)
         lam = float(config.room_direct_weight)
         self.room_given_object = lam * self.direct_room + (1.0 - lam) * via_support
@@ -133,9 +165,31 @@ class PlacementModel:
             result: NDArray[np.float64] = np.asarray(self.kb.counts_array, dtype=np.float64)
             return result
         total = np.zeros_like(np.asarray(self.kb.counts_array, dtype=np.float64))
+        weight = {s: float(self.config.source_weights.get(s, 0.0)) for s in per_source}
         for source, array in per_source.items():
-            total += float(self.config.source_weights.get(source, 0.0)) * array
+            if source == "procthor" and weight.get("ithor", 0.0) > 0 and weight[source] > 0:
+                array = _without_object_pairs(array, self.object_index)  # the same iTHOR rooms
+            total += weight[source] * array
         return total
+
+    def _room_placements(self) -> NDArray[np.float64]:
+        """(O, R, O) sum over count sources of v_src x placements of o on s in rooms of class r."""
+        obj, room = self.object_index, self.room_index
+        total = np.zeros((obj.size, room.size, obj.size))
+        tables = getattr(self.kb, "room_support", {}) or {}
+        for source, v in self.config.conditional_weights.items():
+            if v > 0 and source in tables and source != "housekeep":
+                total += float(v) * np.asarray(tables[source].plausible)[np.ix_(obj, room, obj)]
+        return total
+
+    def _with_counts(self, base: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``(n(o, r, s) + k base) / (n(o, r) + k)`` (O, R, O): the counted placements given the room."""
+        n = self.room_placements
+        if not n.any():
+            return base
+        k = float(self.config.conditional_pseudocount)
+        result: NDArray[np.float64] = (n + k * base) / (n.sum(axis=2, keepdims=True) + k)
+        return result
 
     def _housekeep_table(self) -> tuple[NDArray[np.float64] | None, NDArray[np.bool_] | None]:
         """Housekeep's P_hk(s | o, r) = p(o, r, s) / sum_s' p(o, r, s') (O, R, O), p = plausible
@@ -235,3 +289,10 @@ class PlacementModel:
             row[Relation.ON] += on_in * split[1]
             rows[c] = row
         return rows
+
+
+def _without_object_pairs(array: NDArray[np.float64], objects: NDArray[np.intp]) -> NDArray[np.float64]:
+    """``array`` (K, K, 6) with the object-object counts set to 0 (room pairs kept)."""
+    out = np.array(array, dtype=np.float64)
+    out[np.ix_(objects, objects)] = 0.0
+    return out
