@@ -21,6 +21,7 @@ ALLOWED: dict[str, set[str]] = {
     "identity": {"config"},
     "kb_eval": set(),
     "kb_homes": set(),
+    "kb_homes_plot": {"kb_homes"},
     "spl_reference": set(),
     "tables": {"config", "intervals", "metrics"},
     "homesets": {"config", "intervals", "metrics", "tables"},
