@@ -1,23 +1,23 @@
 #!/usr/bin/env python3
-"""Benchmark slim-fg's loopy BP against libDAI's recorded times on SLiM-shaped graphs.
+"""Benchmark slim-fg's loopy BP schedules against libDAI's stored runs and a previous revision.
 
 For each size N the graph is the benchmark family of ``bench/bp/make_graphs.py`` (seed 0,
-eps 1e-6), built in-process with ``CompiledFactorGraph.from_groups`` (the construction the
-relation builder uses; build time is printed separately and is not part of the BP time, as
-libDAI's ``run_s`` excludes construction). Each configuration is run ``--repeats`` times in this
-process after one warm-up run; the median and minimum wall times are reported (time.perf_counter
-around ``run_loopy_bp``: engine set-up + iterations). Peak memory is measured in one extra run
-with ``tracemalloc`` (numpy reports its buffers to it) and the process's peak RSS is printed.
+eps 1e-6), built in-process with ``CompiledFactorGraph.from_groups`` (build time not counted, as
+libDAI's ``run_s`` excludes construction). Every measurement runs in a **fresh process** (this
+script with ``--worker``), which times its first ``run_loopy_bp`` call (imports done; for the
+compiled schedules this includes numba's import and start-up) and then ``--repeats`` warm calls
+(median). The revisions alternate process by process (``--rounds`` rounds; medians over rounds),
+so the current tree and the ``--baseline`` revision (a ``git worktree``; default: the revision
+before the compiled sweeps) see the same load. Read the load average printed first.
 
-libDAI's times (2-core x86_64 VM, g++ -O3, medians of 3-7 runs) are copied below from the
-project's BP benchmark README; if that benchmark's ``results/`` folder exists (``--results``),
-its ``run_s_median`` values and marginals are used instead, and the max-abs difference of our
-parity run against libDAI's ``BP_PARALL_damp0.5`` marginals is printed.
+libDAI's times are the stored medians of ``../shared/bench/bp/results/libdai_N*.json`` (2-core
+x86_64 VM, g++ -O3; init + run); "fastest" is its fastest converging method. issue 32 measured
+libDAI again side by side (``ISSUE_LIBDAI``, also N=10, not stored); both ratios are printed.
+Each run's marginals are compared with every stored libDAI method: ``fp`` names the closest
+one and its max-abs difference (several BP fixed points exist: docs/bp_engine.md).
 
-Timings on this VM drift by up to 40 % between days and depend on other load: compare ratios,
-and read the load average printed at the start.
-
-Usage: .venv/bin/python tools/bench_bp.py [--sizes 13 20 30 50] [--repeats 7] [--exact]
+Usage: .venv/bin/python tools/bench_bp.py [--sizes 5 6 7 8 10 13 20 30 50] [--rounds 3]
+       [--repeats 9] [--baseline REV] [--json out.json]
 """
 
 from __future__ import annotations
@@ -26,44 +26,35 @@ import argparse
 import itertools
 import json
 import os
-import resource
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
-import tracemalloc
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from slim_fg.relation_graph.compiled import CompiledFactorGraph  # noqa: E402
-from slim_fg.relation_graph.loopy_bp import PARITY_CONFIG, BPConfig, run_loopy_bp  # noqa: E402
-
 TABLE = ROOT / "tests" / "data" / "bp" / "consistency_table.json"
+RESULTS = ROOT.parent / "shared" / "bench" / "bp" / "results"
 LOCAL_REF = ROOT / "tests" / "data" / "bp" / "libdai_reference.json"
-DEFAULT_RESULTS = ROOT.parent / "shared" / "bench" / "bp" / "results"
 
-#: libDAI init+run medians [s] and iterations (bench/bp README); NC = not converged.
-LIBDAI = {
-    5: {"SEQRND": (0.0014, 28), "SEQFIX": (0.0008, 22), "PARALL": (0.0016, 43),
-        "PARALL_damp0.5": (0.0050, 91), "JTREE": (0.052, 1)},
-    13: {"SEQRND": (0.21, 160), "SEQFIX": (0.16, 128), "PARALL": (0.53, 354),
-         "PARALL_damp0.5": (0.83, 468)},
-    20: {"SEQRND": (0.25, 35), "SEQFIX": (0.19, 31), "PARALL": (7.0, None),
-         "PARALL_damp0.5": (0.90, 111)},
-    30: {"SEQRND": (0.69, 15), "SEQFIX": (1.09, 31), "PARALL": (39.0, None),
-         "PARALL_damp0.5": (2.0, 50)},
-    50: {"SEQRND": (3.0, 7), "SEQFIX": (6.3, 31), "PARALL": (275.0, None),
-         "PARALL_damp0.5": (9.8, 33)},
-}
-#: pgmpy VariableElimination, N=5, recorded with libDAI's numbers [s].
-PGMPY_VE_N5 = 0.074
+#: issue 32's side-by-side libDAI figures: fastest converging method, seconds, iterations.
+ISSUE_LIBDAI = {5: ("SEQFIX", 0.00091, 22), 6: ("SEQFIX", 0.00157, 25), 7: ("SEQFIX", 0.00716, 68),
+                8: ("SEQFIX", 0.00612, 35), 10: ("SEQFIX", 0.0206, 55), 13: ("SEQFIX", 0.119, 128),
+                20: ("SEQFIX", 0.164, 31), 30: ("SEQRND", 0.542, 15), 50: ("SEQRND", 2.55, 7)}
+#: issue 32's aims: libDAI fastest / slim-fg at least this.
+AIM = {5: 1.0, 6: 1.0, 7: 1.0, 8: 1.0, 10: 5.0, 13: 5.0, 20: 5.0, 30: 20.0, 50: 20.0}
+SCHEDULES = {"parallel": 0.5, "sequential": 0.0, "seqfix": 0.0, "auto": 0.0}
+OLD_SCHEDULES = ("parallel", "sequential")  # what the baseline revision has
 
 
-def slim_graph(n: int, seed: int = 0, eps: float = 1e-6) -> tuple[CompiledFactorGraph, list[str]]:
+def slim_graph(n: int, seed: int = 0, eps: float = 1e-6) -> tuple[Any, list[str]]:
     """The bench graph family: Dirichlet unaries + one shared 6x6x6 consistency table."""
+    from slim_fg.relation_graph.compiled import CompiledFactorGraph
+
     rng = np.random.default_rng([seed, n])
     pairs = list(itertools.combinations(range(n), 2))
     index = {p: i for i, p in enumerate(pairs)}
@@ -80,111 +71,154 @@ def slim_graph(n: int, seed: int = 0, eps: float = 1e-6) -> tuple[CompiledFactor
     return graph, names
 
 
-def libdai_numbers(n: int, results: Path | None) -> tuple[dict, dict | None]:
-    """(method -> (seconds, iterations or None)), and libDAI's damped marginals if available."""
-    numbers = dict(LIBDAI.get(n, {}))
-    ref = None
-    path = results / f"libdai_N{n}.json" if results else None
-    if path is not None and path.exists():
+def libdai_runs(n: int) -> dict[str, dict[str, Any]]:
+    """Stored libDAI methods at N: spec -> {run_s, iterations, converged, marginals (V, 6)}."""
+    path = RESULTS / f"libdai_N{n}.json"
+    if path.exists():
         methods = json.loads(path.read_text())["methods"]
+        out = {}
         for key, m in methods.items():
-            if "run_s_median" in m:
-                numbers[key.removeprefix("BP_")] = (
-                    m["run_s_median"], m["iterations"] if m["converged"] else None)
-        ref = methods.get("BP_PARALL_damp0.5", {}).get("marginals")
-    elif LOCAL_REF.exists():  # the trimmed copy the tests use (N <= 30)
-        local = json.loads(LOCAL_REF.read_text()).get(str(n))
-        if local is not None:
-            ref = dict(zip(local["var_names"], local["BP_PARALL_damp0.5"]["marginals"]))
-    return numbers, ref
+            if "marginals" in m:
+                names = sorted(m["marginals"], key=lambda s: tuple(map(int, s.split("_")[1:])))
+                out[key] = {"run_s": m.get("run_s_median"), "iterations": m["iterations"],
+                            "converged": m["converged"],
+                            "marginals": np.array([m["marginals"][k] for k in names])}
+        return out
+    local = json.loads(LOCAL_REF.read_text()).get(str(n)) if LOCAL_REF.exists() else None
+    if local is None:
+        return {}
+    return {k: {"run_s": None, "iterations": v["iterations"], "converged": v["converged"],
+                "marginals": np.array(v["marginals"])}
+            for k, v in local.items() if k.startswith("BP_")}
 
 
-def time_config(graph: CompiledFactorGraph, cfg: BPConfig, repeats: int):
-    run_loopy_bp(graph, cfg)  # warm-up (imports, page faults)
+# --------------------------------------------------------------------------------- worker
+def worker(root: Path, n: int, schedule: str, repeats: int) -> dict[str, Any]:
+    """Runs in a fresh process with ``root``'s slim_fg first on sys.path."""
+    sys.path.insert(0, str(root))
+    import slim_fg
+    from slim_fg.relation_graph.loopy_bp import BPConfig, run_loopy_bp
+
+    assert Path(slim_fg.__file__).resolve().is_relative_to(root.resolve()), slim_fg.__file__
+    graph, _ = slim_graph(n)
+    cfg = BPConfig(schedule=schedule, damping=SCHEDULES[schedule])  # type: ignore[arg-type]
+    t0 = time.perf_counter()
+    res = run_loopy_bp(graph, cfg)
+    first = time.perf_counter() - t0
     times = []
-    res = None
     for _ in range(repeats):
         t0 = time.perf_counter()
         res = run_loopy_bp(graph, cfg)
         times.append(time.perf_counter() - t0)
-    tracemalloc.start()
-    run_loopy_bp(graph, cfg)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    return res, statistics.median(times), min(times), peak
+    return {"first_s": first, "warm_s": statistics.median(times), "min_s": min(times),
+            "iterations": res.iterations, "converged": bool(res.converged),
+            "used": getattr(res, "schedule", schedule), "marginals": res.stacked().tolist()}
+
+
+def run_worker(root: Path, n: int, schedule: str, repeats: int) -> dict[str, Any]:
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", str(root), str(n),
+           schedule, str(repeats)]
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=root)
+    if done.returncode != 0:
+        raise RuntimeError(f"worker {root} N={n} {schedule} failed:\n{done.stderr[-2000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def baseline_tree(rev: str | None) -> tuple[str, Path, tempfile.TemporaryDirectory[str]]:
+    if rev is None:  # the parent of the commit that added the compiled sweeps
+        added = subprocess.run(["git", "log", "--diff-filter=A", "--format=%H", "--",
+                                "slim_fg/relation_graph/bp_kernels.py"], cwd=ROOT, text=True,
+                               capture_output=True, check=True).stdout.split()
+        rev = f"{added[-1]}^" if added else "HEAD"
+    sha = subprocess.run(["git", "rev-parse", "--short", rev], cwd=ROOT, text=True,
+                         capture_output=True, check=True).stdout.strip()
+    tmp = tempfile.TemporaryDirectory(prefix="bench_bp_")
+    path = Path(tmp.name) / sha
+    subprocess.run(["git", "worktree", "add", "--detach", "-q", str(path), sha], cwd=ROOT,
+                   check=True)
+    return sha, path, tmp
+
+
+def closest(marg: np.ndarray, runs: dict[str, dict[str, Any]]) -> tuple[str, float]:
+    gaps = {k.removeprefix("BP_"): float(np.abs(marg - r["marginals"]).max())
+            for k, r in runs.items() if r["marginals"].shape == marg.shape}
+    if not gaps:
+        return "-", float("nan")
+    best = min(gaps, key=gaps.__getitem__)
+    return best, gaps[best]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--sizes", type=int, nargs="+", default=[13, 20, 30, 50])
-    ap.add_argument("--repeats", type=int, default=7)
-    ap.add_argument("--results", type=Path, default=DEFAULT_RESULTS,
-                    help="libDAI results folder of the BP benchmark, if present")
-    ap.add_argument("--exact", action="store_true", help="also time pgmpy VE at N=5")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[5, 6, 7, 8, 10, 13, 20, 30, 50])
+    ap.add_argument("--rounds", type=int, default=3, help="fresh processes per measurement")
+    ap.add_argument("--repeats", type=int, default=9, help="warm calls per process (N <= 13)")
+    ap.add_argument("--baseline", default=None, help="git revision to compare with")
+    ap.add_argument("--no-baseline", action="store_true")
+    ap.add_argument("--schedules", nargs="+", default=list(SCHEDULES), choices=list(SCHEDULES))
     ap.add_argument("--json", type=Path, help="write the measured numbers here")
     args = ap.parse_args()
-    results = args.results if args.results.exists() else None
-    print(f"load average {os.getloadavg()}; libDAI numbers from "
-          f"{results or 'the copy in this script'}; {args.repeats} repeats, median (min)")
-    configs = {
-        "default=parity (parallel, damping 0.5)": PARITY_CONFIG,
-        "sequential (damping 0)": BPConfig(schedule="sequential", damping=0.0),
-    }
+    print(f"load average {os.getloadavg()}; libDAI from {RESULTS if RESULTS.exists() else '-'}")
+    trees: list[tuple[str, Path, tuple[str, ...]]] = [("new", ROOT, tuple(args.schedules))]
+    keep = None
+    if not args.no_baseline:
+        sha, path, keep = baseline_tree(args.baseline)
+        trees.append((f"old {sha}", path, tuple(s for s in OLD_SCHEDULES if s in args.schedules)))
     rows = []
-    for n in args.sizes:
-        t0 = time.perf_counter()
-        graph, names = slim_graph(n)
-        build_s = time.perf_counter() - t0
-        lib, ref = libdai_numbers(n, results)
-        converging = {k: v for k, v in lib.items() if v[1] is not None and k != "JTREE"}
-        fastest = min(converging.items(), key=lambda kv: kv[1][0]) if converging else None
-        damped = lib.get("PARALL_damp0.5")
-        for label, cfg in configs.items():
-            reps = args.repeats if n <= 20 else max(3, args.repeats // 2)
-            res, med, best, peak = time_config(graph, cfg, reps)
-            diff = (float(np.abs(res.stacked() - np.array([ref[k] for k in names])).max())
-                    if ref is not None else float("nan"))
-            row = {
-                "N": n, "config": label, "iterations": res.iterations,
-                "converged": res.converged, "median_s": med, "min_s": best,
-                "peak_MB": peak / 2**20, "build_s": build_s,
-                "maxabs_vs_libdai_damped": diff,
-                "libdai_fastest": fastest[0] if fastest else None,
-                "libdai_fastest_s": fastest[1][0] if fastest else None,
-                "libdai_damped_s": damped[0] if damped else None,
-            }
-            rows.append(row)
-            f_ratio = row["libdai_fastest_s"] / med if fastest else float("nan")
-            f_best = row["libdai_fastest_s"] / best if fastest else float("nan")
-            d_ratio = row["libdai_damped_s"] / med if damped else float("nan")
-            row.update(speedup_vs_fastest_median=f_ratio, speedup_vs_fastest_min=f_best,
-                       speedup_vs_damped_median=d_ratio)
-            print(
-                f"N={n:3d} {label:40s} it={res.iterations:4d} conv={res.converged!s:5s} "
-                f"{med:7.4f} s (min {best:.4f})  peak {row['peak_MB']:6.1f} MB  "
-                f"build {build_s:.3f} s | libDAI fastest {row['libdai_fastest']} "
-                f"{row['libdai_fastest_s']:.3g} s: {f_ratio:4.1f}x faster (min {f_best:4.1f}x); "
-                f"damped PARALL {row['libdai_damped_s']:.3g} s: {d_ratio:4.1f}x; "
-                f"max|diff| vs damped {diff:.1e}"
-            )
-    if args.exact:
-        from slim_fg.relation_graph.exact import pgmpy_marginals
-
-        graph, _ = slim_graph(5)
-        times = []
-        for _ in range(3):
-            t0 = time.perf_counter()
-            pgmpy_marginals(graph)
-            times.append(time.perf_counter() - t0)
-        res, med, best, peak = time_config(graph, PARITY_CONFIG, args.repeats)
-        print(f"N=  5 pgmpy VE (exact, all marginals) {statistics.median(times):.4f} s "
-              f"(recorded {PGMPY_VE_N5} s); our BP {med:.4f} s -> "
-              f"{statistics.median(times) / med:.1f}x; libDAI JTREE {LIBDAI[5]['JTREE'][0]} s")
-    print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB")
+    try:
+        for n in args.sizes:
+            reps = args.repeats if n <= 13 else max(3, args.repeats // 3)
+            runs = libdai_runs(n)
+            got: dict[tuple[str, str], list[dict[str, Any]]] = {}
+            for _ in range(args.rounds):  # alternate revisions and schedules, process by process
+                for label, root, scheds in trees:
+                    for s in scheds:
+                        got.setdefault((label, s), []).append(run_worker(root, n, s, reps))
+            rows.append(report(n, got, runs))
+    finally:
+        if keep is not None:
+            subprocess.run(["git", "worktree", "remove", "--force", str(trees[1][1])], cwd=ROOT,
+                           check=False)
+            keep.cleanup()
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1, allow_nan=False))
+        args.json.write_text(json.dumps(rows, indent=1, allow_nan=False, default=str))
     return 0
 
 
+def report(n: int, got: dict[tuple[str, str], list[dict[str, Any]]],
+           runs: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Print one size's lines and return its row."""
+    conv = {k: v for k, v in runs.items() if v["converged"] and v["run_s"] is not None}
+    fast = min(conv, key=lambda k: conv[k]["run_s"]) if conv else None
+    lib_s = conv[fast]["run_s"] if fast else float("nan")
+    issue = ISSUE_LIBDAI.get(n)
+    print(f"N={n}: libDAI fastest stored {fast and fast.removeprefix('BP_')} {lib_s:.3g} s "
+          f"({conv[fast]['iterations'] if fast else '-'} it); issue 32: "
+          f"{issue[0] if issue else '-'} {issue[1] if issue else float('nan'):.3g} s; "
+          f"aim >= {AIM.get(n, float('nan'))}")
+    row: dict[str, Any] = {"N": n, "libdai_fastest": fast, "libdai_s": lib_s,
+                           "issue_libdai_s": issue[1] if issue else None, "runs": {}}
+    for (label, s), res in got.items():
+        warm = statistics.median(r["warm_s"] for r in res)
+        first = statistics.median(r["first_s"] for r in res)
+        point, gap = closest(np.array(res[0]["marginals"]), runs)
+        entry = {"warm_s": warm, "first_s": first, "min_s": min(r["min_s"] for r in res),
+                 "iterations": res[0]["iterations"], "converged": res[0]["converged"],
+                 "used": res[0]["used"], "fixed_point": point, "maxabs": gap,
+                 "ratio_stored": lib_s / warm, "ratio_issue": issue[1] / warm if issue else None}
+        row["runs"][f"{label} {s}"] = entry
+        print(f"  {label:12s} {s:10s} {warm:9.5f} s (min {entry['min_s']:.5f}, first "
+              f"{first:.4f} = {first / warm:5.1f}x warm) it={entry['iterations']:4d} "
+              f"{'conv' if entry['converged'] else 'NOT conv'} | libDAI fastest / this: "
+              f"stored {entry['ratio_stored']:5.2f}, issue "
+              f"{entry['ratio_issue'] if issue else float('nan'):5.2f} | fp {point} "
+              f"{gap:.1e} [{entry['used']}]")
+    return row
+
+
 if __name__ == "__main__":
+    if len(sys.argv) == 6 and sys.argv[1] == "--worker":
+        print(json.dumps(worker(Path(sys.argv[2]), int(sys.argv[3]), sys.argv[4],
+                                int(sys.argv[5]))))
+        raise SystemExit(0)
     raise SystemExit(main())

@@ -6,12 +6,15 @@ Output: the messages updated in place, the iteration count, the last belief chan
 change after each sweep.
 
 One sweep visits the factors one by one in the plan's order. For each factor it forms the
-variable->factor messages ``q_k = exp(S_v - m_kv - max)`` from the running per-variable log-sums
-``S`` (so every update sees all earlier updates of the sweep: Gauss-Seidel), contracts the table
-with them into one new message per scope position, normalises it to sum 1, takes its log (floor
-``LOG_FLOOR``), damps it geometrically and adds the change to ``S``. After a sweep ``S`` is
-rebuilt from the messages (no round-off drift) and libDAI's stopping rule is applied: the largest
-change of a variable belief, and of a factor belief once the variable beliefs met ``tol``.
+variable->factor messages ``q_k = bel_v / m_kv`` (rescaled to maximum 1) from running linear
+per-variable beliefs ``bel_v = prod_f m_fv`` (kept at maximum 1), so every update sees all earlier
+updates of the sweep (Gauss-Seidel); contracts the table with them into one new message per scope
+position, normalises it to sum 1 (floor 1e-300), damps it geometrically and multiplies the
+variable's belief by ``new / old``. No exp or log inside a sweep (an earlier log-domain kernel
+spent half its time in them). After a sweep the beliefs are rebuilt from the messages (no
+round-off drift) and libDAI's stopping rule is applied: the largest change of a variable belief,
+and of a factor belief once the variable beliefs met ``tol``. The Bethe log Z is computed from the
+final log-messages.
 
 The kernels are compiled on first use and cached on disk by numba (``cache=True``); numba is
 imported only when a sequential schedule runs, so the parallel schedule never pays for it.
@@ -180,21 +183,6 @@ def _var_sums(svec, msg, var_off, edge_var, edge_msg):  # pragma: no cover
 
 
 @njit(cache=True, error_model="numpy")
-def _beliefs(svec, var_off, out):  # pragma: no cover
-    for v in range(var_off.shape[0] - 1):
-        s0, s1 = var_off[v], var_off[v + 1]
-        mx = -np.inf
-        for s in range(s0, s1):
-            mx = max(mx, svec[s])
-        tot = 0.0
-        for s in range(s0, s1):
-            out[s] = np.exp(svec[s] - mx)
-            tot += out[s]
-        for s in range(s0, s1):
-            out[s] /= tot
-
-
-@njit(cache=True, error_model="numpy")
 def _factor_products(tab, t0, ar, cards, q, qoff, out, idx):  # pragma: no cover
     """``out[x] = T(x) prod_k q_k(x_k)`` over the factor's C-order states; returns the sum."""
     z = 0.0
@@ -234,10 +222,32 @@ def _factor_qs(svec, msg, var_off, ptr, edge_var, edge_msg, f, q, qoff, cards, m
 
 
 @njit(cache=True, error_model="numpy")
-def factor_belief_change(svec_a, msg_a, svec_b, msg_b, var_off, ptr, edge_var, edge_msg,
-                         fac_tab, tab, max_card, max_ar, max_size):  # pragma: no cover
+def _factor_qs_linear(bel, lin, var_off, ptr, edge_var, f, q, qoff, cards, max_card):  # pragma: no cover
+    """Var->factor messages ``bel_v / m_fv`` of factor ``f`` (maximum 1 each) into ``q`` from
+    linear beliefs and messages (kernel layout: factor f's messages at ``ptr[f] * max_card``)."""
+    for k in range(ptr[f + 1] - ptr[f]):
+        v = edge_var[ptr[f] + k]
+        b0 = var_off[v]
+        card = var_off[v + 1] - b0
+        mo = (ptr[f] + k) * max_card
+        qo = k * max_card
+        qoff[k] = qo
+        cards[k] = card
+        mx = 0.0
+        for s in range(card):
+            x = bel[b0 + s] / lin[mo + s]
+            q[qo + s] = x
+            mx = max(mx, x)
+        inv = 1.0 / mx
+        for s in range(card):
+            q[qo + s] *= inv
+
+
+@njit(cache=True, error_model="numpy")
+def factor_belief_change(bel_a, lin_a, bel_b, lin_b, var_off, ptr, edge_var, fac_tab, tab,
+                         max_card, max_ar, max_size):  # pragma: no cover
     """Largest L-inf change of a normalised factor belief ``T(x) prod_k q_k(x_k)`` between the
-    messages ``(svec_a, msg_a)`` and ``(svec_b, msg_b)``."""
+    linear beliefs and messages ``(bel_a, lin_a)`` and ``(bel_b, lin_b)``."""
     qa, qoff, cards, idx = _scratch(max_ar, max_card)
     qb = np.empty(max_ar * max_card)
     ba = np.empty(max_size)
@@ -245,8 +255,8 @@ def factor_belief_change(svec_a, msg_a, svec_b, msg_b, var_off, ptr, edge_var, e
     worst = 0.0
     for f in range(ptr.shape[0] - 1):
         ar = ptr[f + 1] - ptr[f]
-        _factor_qs(svec_a, msg_a, var_off, ptr, edge_var, edge_msg, f, qa, qoff, cards, max_card)
-        _factor_qs(svec_b, msg_b, var_off, ptr, edge_var, edge_msg, f, qb, qoff, cards, max_card)
+        _factor_qs_linear(bel_a, lin_a, var_off, ptr, edge_var, f, qa, qoff, cards, max_card)
+        _factor_qs_linear(bel_b, lin_b, var_off, ptr, edge_var, f, qb, qoff, cards, max_card)
         za = max(_factor_products(tab, fac_tab[f], ar, cards, qa, qoff, ba, idx), _TINY)
         zb = max(_factor_products(tab, fac_tab[f], ar, cards, qb, qoff, bb, idx), _TINY)
         for x in range(_first_state(idx, cards, ar)):
@@ -287,23 +297,61 @@ def bethe_log_z(msg, var_off, ptr, edge_var, edge_msg, fac_tab, tab, tab_log_sca
 
 
 @njit(cache=True, error_model="numpy")
+def _linear_beliefs(bel, lin, var_off, ptr, edge_var, max_card):  # pragma: no cover
+    """``bel_v = prod_f m_fv`` from the linear messages, rescaled to maximum 1 after each
+    factor (no underflow while a state's belief is above 1e-300 of the maximum)."""
+    bel[:] = 1.0
+    for f in range(ptr.shape[0] - 1):
+        for e in range(ptr[f], ptr[f + 1]):
+            v = edge_var[e]
+            b0 = var_off[v]
+            mo = e * max_card
+            mx = 0.0
+            for s in range(var_off[v + 1] - b0):
+                bel[b0 + s] *= lin[mo + s]
+                mx = max(mx, bel[b0 + s])
+            for s in range(var_off[v + 1] - b0):
+                bel[b0 + s] /= mx
+
+
+@njit(cache=True, error_model="numpy")
+def _normalised(bel, var_off, out):  # pragma: no cover
+    for v in range(var_off.shape[0] - 1):
+        tot = 0.0
+        for s in range(var_off[v], var_off[v + 1]):
+            tot += bel[s]
+        for s in range(var_off[v], var_off[v + 1]):
+            out[s] = bel[s] / tot
+
+
+@njit(cache=True, error_model="numpy")
 def run_sweeps(var_off, ptr, edge_var, edge_msg, fac_tab, tab, constant, max_card, max_ar,
                max_size, msg, damping, tol, max_iter, history):  # pragma: no cover - numba
     """Sequential sweeps over the factors ``0..F-1`` (already in update order) until libDAI's
-    stopping rule holds; returns ``(iterations, change, beliefs)``. ``msg`` (flat log-messages,
-    uniform 0 at the start) is updated in place; ``constant[f]`` marks factors whose messages do
-    not depend on the others (unary), updated in the first sweep only when undamped.
-    ``max_card``, ``max_ar``, ``max_size``: largest cardinality, arity and table size."""
+    stopping rule holds; returns ``(iterations, change, beliefs)``.
+
+    Messages are kept linear, normalised to sum 1 and floored at ``exp(LOG_FLOOR)`` (1e-300 in
+    practice: ``_TINY``), factor by factor in the kernel's own layout (factor f's at
+    ``ptr[f] * max_card``, read in sweep order); beliefs as linear products rescaled to maximum 1,
+    so a var->factor message is ``bel_v / m_fv``: no exp or log in a sweep. The final messages are
+    written to ``msg`` (flat log-messages, engine layout ``edge_msg``). ``constant[f]`` marks
+    factors whose messages do not depend on the others (unary), updated in the first sweep only
+    when undamped. ``max_card``, ``max_ar``, ``max_size``: largest cardinality, arity, table."""
     n_var = var_off.shape[0] - 1
     n_states = var_off[n_var]
     n_fac = ptr.shape[0] - 1
-    svec = np.zeros(n_states)
-    _var_sums(svec, msg, var_off, edge_var, edge_msg)
-    svec_prev = svec.copy()
-    msg_prev = msg.copy()
+    n_edges = ptr[n_fac]
+    lin = np.empty(n_edges * max_card)
+    for e in range(n_edges):  # start from the given log-messages (uniform: 0)
+        for s in range(var_off[edge_var[e] + 1] - var_off[edge_var[e]]):
+            lin[e * max_card + s] = max(np.exp(msg[edge_msg[e] + s]), _TINY)
+    bel = np.empty(n_states)
+    _linear_beliefs(bel, lin, var_off, ptr, edge_var, max_card)
+    bel_prev = bel.copy()
+    lin_prev = lin.copy()
     beliefs = np.empty(n_states)
     new_beliefs = np.empty(n_states)
-    _beliefs(svec, var_off, beliefs)
+    _normalised(bel, var_off, beliefs)
     q, qoff, cards, idx = _scratch(max_ar, max_card)
     out = np.empty(max_ar * max_card)
     pre = np.empty(max_ar)
@@ -315,40 +363,45 @@ def run_sweeps(var_off, ptr, edge_var, edge_msg, fac_tab, tab, constant, max_car
             if constant[f] and it > 1 and damping == 0.0:
                 continue
             ar = ptr[f + 1] - ptr[f]
-            _factor_qs(svec, msg, var_off, ptr, edge_var, edge_msg, f, q, qoff, cards, max_card)
+            _factor_qs_linear(bel, lin, var_off, ptr, edge_var, f, q, qoff, cards, max_card)
             _factor_messages(tab, fac_tab[f], ar, cards, q, qoff, out, pre, idx)
             for k in range(ar):
                 e = ptr[f] + k
-                s0 = var_off[edge_var[e]]
-                mo = edge_msg[e]
+                b0 = var_off[edge_var[e]]
+                mo = e * max_card
                 o = qoff[k]
                 tot = 0.0
                 for s in range(cards[k]):
                     tot += out[o + s]
-                tot = max(tot, _TINY)
+                inv = 1.0 / max(tot, _TINY)
+                mx = 0.0
                 for s in range(cards[k]):
-                    x = out[o + s] / tot
-                    lm = np.log(x) if x > 0.0 else LOG_FLOOR
-                    if lm < LOG_FLOOR:
-                        lm = LOG_FLOOR
-                    old = msg[mo + s]
+                    x = max(out[o + s] * inv, _TINY)
+                    old = lin[mo + s]
                     if damping != 0.0:
-                        lm = damping * old + (1.0 - damping) * lm
-                    svec[s0 + s] += lm - old
-                    msg[mo + s] = lm
-        _var_sums(svec, msg, var_off, edge_var, edge_msg)  # removes round-off drift of the +=
-        _beliefs(svec, var_off, new_beliefs)
+                        x = old ** damping * x ** (1.0 - damping)
+                    b = bel[b0 + s] * (x / old)
+                    bel[b0 + s] = b
+                    mx = max(mx, b)
+                    lin[mo + s] = x
+                for s in range(cards[k]):
+                    bel[b0 + s] /= mx
+        _linear_beliefs(bel, lin, var_off, ptr, edge_var, max_card)  # no round-off drift
+        _normalised(bel, var_off, new_beliefs)
         change = 0.0
         for s in range(n_states):
             change = max(change, abs(new_beliefs[s] - beliefs[s]))
         beliefs[:] = new_beliefs
         if change <= tol or it == max_iter:
             change = max(change, factor_belief_change(
-                svec_prev, msg_prev, svec, msg, var_off, ptr, edge_var, edge_msg, fac_tab, tab,
+                bel_prev, lin_prev, bel, lin, var_off, ptr, edge_var, fac_tab, tab,
                 max_card, max_ar, max_size))
         history[it - 1] = change
         if change <= tol:
             break
-        svec_prev[:] = svec
-        msg_prev[:] = msg
+        bel_prev[:] = bel
+        lin_prev[:] = lin
+    for e in range(n_edges):
+        for s in range(var_off[edge_var[e] + 1] - var_off[edge_var[e]]):
+            msg[edge_msg[e] + s] = max(np.log(lin[e * max_card + s]), LOG_FLOOR)
     return it, change, beliefs
