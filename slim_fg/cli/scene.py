@@ -52,13 +52,30 @@ def register(subparsers: Any) -> None:
         "target placements) or a ROS map_server map (.yaml + image: walls only) into a scene "
         "file. Dropped target placements are listed on stderr, one line each.",
     )
-    p_import.add_argument("source", help="VirtualHome *_graph.json, or a ROS map_server .yaml")
     p_import.add_argument(
-        "--format", choices=("virtualhome", "occupancy"), default="virtualhome",
-        help="what SOURCE is: a VirtualHome graph (default) or a ROS occupancy map (its walls "
-        "become obstacles; add rooms and objects to the written YAML)",
+        "source", help="VirtualHome *_graph.json, a ROS map_server .yaml, or ProcTHOR houses "
+        "(.json, .jsonl, .jsonl.gz)"
     )
-    p_import.add_argument("--out", required=True, help="scene .yaml to write")
+    p_import.add_argument(
+        "--format", choices=("virtualhome", "occupancy", "procthor"), default="virtualhome",
+        help="what SOURCE is: a VirtualHome graph (default), a ROS occupancy map (its walls "
+        "become obstacles; add rooms and objects to the written YAML), or ProcTHOR houses",
+    )
+    p_import.add_argument("--out", default=None, help="scene .yaml to write (not with --all)")
+    p_import.add_argument(
+        "--index", type=bounded_int(0, None), default=None, metavar="K",
+        help="procthor: import house K (0-based) of a .jsonl(.gz) file of houses",
+    )
+    p_import.add_argument(
+        "--all", action="store_true",
+        help="procthor: import every house of the file to OUT_DIR/<stem>-<K>.yaml and print "
+        "one summary line (skipped houses below it, with their reasons)",
+    )
+    p_import.add_argument("--out-dir", default=None, help="procthor --all: folder to write into")
+    p_import.add_argument(
+        "--jobs", type=bounded_int(1, 64), default=1,
+        help="procthor --all: houses imported in parallel processes (default: 1)",
+    )
     p_import.add_argument(
         "--targets",
         default=None,
@@ -144,6 +161,12 @@ def _cmd_import(args: argparse.Namespace) -> int:
     from slim_fg.scene.scene_file import save_scene
 
     check_input_file(args.source)
+    if args.format == "procthor":
+        return _import_procthor(args)
+    if args.out is None:
+        raise SceneError("--out: required (the scene .yaml to write)")
+    if args.all or args.index is not None or args.out_dir is not None:
+        raise SceneError("--index, --all and --out-dir are for --format procthor")
     check_output_path(args.out, "--out")
 
     targets = None
@@ -196,6 +219,44 @@ def _cmd_import(args: argparse.Namespace) -> int:
         origins = Counter(p.origin for t in scene.targets() for p in t.placements)
         summary += f" ({origins['graph']} placements from the graph, {origins['added']} added)"
     print(f"wrote {args.out}: {summary}")
+    return 0
+
+
+def _import_procthor(args: argparse.Namespace) -> int:
+    """``scene import --format procthor``: one house (.json, or --index K) or --all."""
+    from slim_fg.io_utils import check_output_path
+    from slim_fg.scene.procthor_batch import import_house_file, summary_lines
+
+    targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else None
+    if args.add_placements or args.keep_undetectable or args.name:
+        raise SceneError(
+            "--add-placements, --keep-undetectable and --name are not for --format procthor "
+            "(a house's own objects only; names are <stem>-<K>)"
+        )
+    if args.all:
+        if args.out_dir is None or args.out is not None or args.index is not None:
+            raise SceneError("--all needs --out-dir DIR (and neither --out nor --index)")
+        check_output_path(args.out_dir, "--out-dir", directory=True)
+        outcomes = import_house_file(args.source, out_dir=args.out_dir, jobs=args.jobs, targets=targets)
+        lines = summary_lines(outcomes, args.out_dir)
+        print(lines[0])
+        for line in lines[1:]:
+            print(line, file=sys.stderr)
+        return 0
+    if args.out is None or args.out_dir is not None:
+        raise SceneError("--format procthor: give --out FILE (one house) or --all --out-dir DIR")
+    check_output_path(args.out, "--out")
+    multi = not args.source.lower().endswith((".json", ".json.gz"))
+    if multi and args.index is None:
+        raise SceneError(f"{args.source}: a file of houses: give --index K or --all --out-dir DIR")
+    (outcome,) = import_house_file(
+        args.source, out=args.out, index=args.index or 0, targets=targets
+    )
+    if outcome.error is not None:
+        raise SceneError(outcome.error)
+    for line in outcome.dropped:
+        print(line, file=sys.stderr)
+    print(f"wrote {args.out}: {outcome.summary} ({outcome.n_placements} placements)")
     return 0
 
 

@@ -20,6 +20,7 @@ from slim_fg.scene.model import (
     Scene,
     SceneObject,
     SensorConfig,
+    SmallObject,
 )
 from slim_fg.scene.occupancy import read_occupancy_map, scene_from_occupancy_map
 from slim_fg.scene.render import render_scene
@@ -43,6 +44,7 @@ __all__ = [
     "Scene",
     "SceneObject",
     "SensorConfig",
+    "SmallObject",
     "load_scene",
     "read_occupancy_map",
     "render_scene",

@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -91,7 +92,6 @@ def trim_against_walls(box: Box, walls: Sequence[Obstacle], tolerance: float) ->
     return Box(center=(lo + hi) / 2, size=hi - lo)
 
 
-
 def undetectable_reasons(
     scene: Scene,
     target_id: str,
@@ -114,6 +114,26 @@ def undetectable_reasons(
     return list(test(scene, probe))
 
 
+def _cut_off(space: Any, room_index: NDArray[np.int64], n_rooms: int) -> list[int]:
+    """Indices of the rooms with free space for the robot but none reachable from the start."""
+    return [
+        k
+        for k in range(n_rooms)
+        if (space.free & (room_index == k)).any()
+        and not (space.reachable & (room_index == k)).any()
+    ]
+
+
+def unreachable_rooms(scene: Scene) -> list[str]:
+    """Ids of the rooms whose free space the robot cannot reach from the scene's start."""
+    from slim_fg.scene.validation import free_space
+
+    space = free_space(scene)
+    room_index = scene.room_at(space.cell_centers(np.ones_like(space.free))).reshape(
+        space.free.shape
+    )
+    return [scene.rooms[k].id for k in _cut_off(space, room_index, len(scene.rooms))]
+
 
 def open_unreachable_rooms(scene: Scene, source: str, max_openings: int = 10) -> Scene:
     """Cut a doorway into a wall for each room the robot cannot reach from its start.
@@ -129,12 +149,7 @@ def open_unreachable_rooms(scene: Scene, source: str, max_openings: int = 10) ->
         space = free_space(scene)
         cells = space.cell_centers(np.ones_like(space.free))
         room_index = scene.room_at(cells).reshape(space.free.shape)
-        cut_off = [
-            k
-            for k in range(len(scene.rooms))
-            if (space.free & (room_index == k)).any()
-            and not (space.reachable & (room_index == k)).any()
-        ]
+        cut_off = _cut_off(space, room_index, len(scene.rooms))
         if not cut_off:
             return scene
         best: tuple[float, int, float] | None = None  # (free length, obstacle index, centre)

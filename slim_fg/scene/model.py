@@ -313,6 +313,29 @@ class Placement:
 
 
 @dataclass(frozen=True)
+class SmallObject:
+    """A small object of the home recorded for its placement only (``small_objects``).
+
+    Not geometry, not a landmark, not searched for: what an imported home says stands where
+    (a book on a shelf, a bowl in a cabinet), kept so that placement statistics and
+    ``kb eval`` can count every object of the home, not only the targets.
+
+    Attributes
+    ----------
+    class_name : canonical vocabulary object class.
+    position : (3,) the centre of its bottom face [m].
+    support : id of the object or obstacle it stands on or is inside, or None.
+    """
+
+    class_name: str
+    position: NDArray[np.float64]
+    support: str | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position", _vector(self.position, 3, "SmallObject.position"))
+
+
+@dataclass(frozen=True)
 class SceneObject:
     """An object with a vocabulary class: a landmark, a distractor or a target.
 
@@ -508,6 +531,8 @@ class Scene:
     start_pose : ``(x [m], y [m], yaw [rad])`` of the robot base at the start of every trial.
     sensor, robot : settings.
     description : free text.
+    small_objects : the home's other small objects, for placement statistics only
+        (:class:`SmallObject`; an imported home's movable props).
     """
 
     name: str
@@ -521,6 +546,7 @@ class Scene:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     robot: RobotConfig = field(default_factory=RobotConfig)
     description: str = ""
+    small_objects: tuple[SmallObject, ...] = ()
 
     def __post_init__(self) -> None:
         lo = _vector(self.bounds_min, 3, "Scene.bounds_min")
@@ -532,6 +558,7 @@ class Scene:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "rooms", tuple(self.rooms))
         object.__setattr__(self, "objects", tuple(self.objects))
+        object.__setattr__(self, "small_objects", tuple(self.small_objects))
         pose = tuple(float(v) for v in self.start_pose)
         if len(pose) != 3:
             raise ValueError(f"Scene.start_pose must be (x, y, yaw), got {self.start_pose!r}")

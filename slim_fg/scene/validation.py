@@ -283,6 +283,14 @@ def check_wall_overlaps(scene: Scene) -> list[Problem]:
     """Furniture and target placements must not cut into walls or door frames."""
     problems: list[Problem] = []
     walls = [o for o in scene.obstacles if o.kind in WALL_KINDS]
+    if not walls:
+        return problems
+    # an axis-aligned wall is cut deeper than the tolerance only where the bounding boxes
+    # overlap by more on every axis (x and y are separating axes of the test): skip the others
+    aabbs = [w.box.aabb() for w in walls]
+    lo = np.array([a[0] for a in aabbs])
+    hi = np.array([a[1] for a in aabbs])
+    rotated = np.array([w.box.yaw != 0.0 for w in walls])
     for i, obj in enumerate(scene.objects):
         boxes = [(f"objects[{i}] ({obj.id})", obj.box)]
         boxes += [
@@ -290,7 +298,11 @@ def check_wall_overlaps(scene: Scene) -> list[Problem]:
             for k, p in enumerate(obj.placements)
         ]
         for where, box in boxes:
-            for wall in walls:
+            box_lo, box_hi = box.aabb()
+            near = rotated | np.all(
+                np.minimum(hi, box_hi) - np.maximum(lo, box_lo) > OVERLAP_TOLERANCE_M, axis=1
+            )
+            for wall in (walls[j] for j in np.flatnonzero(near)):
                 depth = _sat_penetration(box, wall.box)
                 if depth > OVERLAP_TOLERANCE_M:
                     problems.append((where, f"overlaps wall {wall.id!r} by {depth:.2f} m"))
@@ -298,8 +310,22 @@ def check_wall_overlaps(scene: Scene) -> list[Problem]:
     return problems
 
 
+def rests_on(box: Box, support: Box) -> bool:
+    """Whether ``box`` stands on ``support``'s top face, or inside it (a cup in a sink), within
+    :data:`SUPPORT_TOLERANCE_M`, with its centre over the support's footprint."""
+    on_top = abs(box.z_min - support.z_max) <= SUPPORT_TOLERANCE_M
+    inside = support.z_min - SUPPORT_TOLERANCE_M <= box.z_min <= support.z_max
+    over = bool(
+        support.contains(
+            np.array([[*box.center[:2], support.center[2]]]), margin=SUPPORT_TOLERANCE_M
+        )[0]
+    )
+    return over and (on_top or inside)
+
+
 def check_supports(scene: Scene) -> list[Problem]:
-    """Each placement with a support rests on (or in) that support."""
+    """Each placement with a support rests on (or in) that support; a small object's support
+    exists."""
     problems: list[Problem] = []
     by_id = {o.id: o.box for o in scene.objects}
     by_id.update({o.id: o.box for o in scene.obstacles})
@@ -324,14 +350,7 @@ def check_supports(scene: Scene) -> list[Problem]:
                     (f"{where}.support", f"no object or obstacle with id {support_id!r}")
                 )
                 continue
-            on_top = abs(box.z_min - support.z_max) <= SUPPORT_TOLERANCE_M
-            inside = support.z_min - SUPPORT_TOLERANCE_M <= box.z_min <= support.z_max
-            over = bool(
-                support.contains(
-                    np.array([[*box.center[:2], support.center[2]]]), margin=SUPPORT_TOLERANCE_M
-                )[0]
-            )
-            if not over or not (on_top or inside):
+            if not rests_on(box, support):
                 problems.append(
                     (
                         f"{where}.support",
@@ -339,6 +358,11 @@ def check_supports(scene: Scene) -> list[Problem]:
                         f"does not rest on {support_id!r} (top z={support.z_max:.3f} m)",
                     )
                 )
+    for i, small in enumerate(scene.small_objects):  # a record: its support must exist
+        if small.support is not None and small.support not in by_id:
+            problems.append(
+                (f"small_objects[{i}].support", f"no object or obstacle with id {small.support!r}")
+            )
     return problems
 
 

@@ -209,6 +209,44 @@ class Detector:
         result[index] = seen
         return result
 
+    def detectable_from(self, T_world_cameras: NDArray[np.float64], index: int) -> NDArray[np.bool_]:
+        """(n,) :meth:`detectable`'s answer for object ``index`` from each of n poses (n, 4, 4).
+
+        The same tests pose by pose, with the rays of every pose in one open3d cast (rays are
+        independent, so the answers equal :meth:`detectable`'s, bit for bit).
+        """
+        poses = np.stack([_check_pose(T) for T in np.asarray(T_world_cameras, dtype=np.float64).reshape(-1, 4, 4)])
+        n, m = poses.shape[0], len(self.object_ids)
+        samples = self.samples[index]  # (s, 3)
+        s = samples.shape[0]
+        origins = poses[:, :3, 3]
+        # the same arithmetic as detectable, pose by pose; the elementwise tests in one call each
+        deltas = self.centers[None, :, :] - origins[:, None, :]  # (n, m, 3)
+        distance = np.linalg.norm(deltas, axis=2)[:, index]
+        in_cam = np.stack([deltas[k] @ poses[k, :3, :3] for k in range(n)])  # (n, m, 3)
+        ahead = self.camera.in_frustum_camera(in_cam.reshape(-1, 3)).reshape(n, m)[:, index]
+        chosen = np.flatnonzero(
+            (distance >= self.sensor.min_range_m) & (distance <= self.max_range_m[index]) & ahead
+        )
+        result = np.zeros(n, dtype=bool)
+        if chosen.size == 0:
+            return result
+        rel = np.stack([(samples - origins[k]) @ poses[k, :3, :3] for k in chosen])  # (c, s, 3)
+        in_view = self.camera.in_frustum_camera(rel.reshape(-1, 3)).reshape(chosen.size, s)
+        visible = self.geometry.raycaster.visible(
+            np.repeat(origins[chosen], s, axis=0),
+            np.tile(samples, (chosen.size, 1)),
+            margin_m=self.config.visibility_margin_m,
+            own_box=np.full(chosen.size * s, self.own_box[index], dtype=np.int64),
+        ).reshape(chosen.size, s)
+        seen = np.any(in_view & visible, axis=1)
+        if self.config.min_box_area_px > 0.0:
+            for j in np.flatnonzero(seen):
+                box = self.image_boxes(poses[chosen[j]], np.array([index]))[0]
+                seen[j] = (box[2] - box[0]) * (box[3] - box[1]) >= self.config.min_box_area_px
+        result[chosen] = seen
+        return result
+
     def image_boxes(
         self, T_world_camera: NDArray[np.float64], index: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:

@@ -56,8 +56,7 @@ def detects_from(
     yaw = np.arctan2(centre[1] - points[:, 1], centre[0] - points[:, 0])
     pitch = look_at_pitch(points, camera_height_m, np.broadcast_to(centre, (points.shape[0], 3)))
     poses = camera_poses(np.column_stack([points, yaw]), camera_height_m, pitch)
-    # one batched ray query per pose
-    return np.array([bool(detector.detectable(T)[object_index]) for T in poses], dtype=bool)
+    return detector.detectable_from(poses, object_index)  # every pose's rays in one cast
 
 
 @dataclass(frozen=True)
@@ -208,7 +207,7 @@ def placement_detectability(
     """
     geometry = geometry if geometry is not None else WorldGeometry.from_scene(scene)
     grid = grid if grid is not None else NavigationGrid.from_scene(scene)
-    field = grid.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
+    field = _start_field(grid, scene)
     height = float(scene.sensor.camera_height_m)
     results = []
     targets = [t for t in scene.targets() if target_ids is None or t.id in target_ids]
@@ -258,6 +257,18 @@ def placement_reasons(scene: Scene, target: SceneObject) -> list[str]:
     report = placement_detectability(placed, geometry, grid, target_ids=(target.id,))
     return [p.reason for p in report]
 
+
+def _start_field(grid: NavigationGrid, scene: Scene) -> DistanceField:
+    """Distances from the scene's start on ``grid``, kept for the last (grid, start) asked."""
+    start = tuple(float(v) for v in scene.start_pose[:2])
+    if not (_FIELD_CACHE and _FIELD_CACHE[0] is grid and _FIELD_CACHE[1] == start):
+        _FIELD_CACHE[:] = [grid, start, grid.distances_from(np.asarray(start, dtype=np.float64))]
+    return _FIELD_CACHE[2]  # type: ignore[no-any-return]
+
+
+#: ``[grid, start, field]`` of the last :func:`_start_field` call (an importer tests every
+#: target of a house on one grid from one start).
+_FIELD_CACHE: list[Any] = []
 
 #: ``[scene, geometry, grid]`` of the last :func:`placement_reasons` call (targets are not static
 #: geometry, so a scene's geometry serves every target added to it).
