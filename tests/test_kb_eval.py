@@ -96,7 +96,9 @@ def test_home_rows_by_hand(tiny_kb: Path) -> None:
     from slim_fg.relation_graph.placement_model import DEFAULT_PLACEMENT_CONFIG, PlacementModel
 
     model = PlacementModel(load_knowledge_base(tiny_kb), DEFAULT_PLACEMENT_CONFIG)
-    laptop, *rows = home_rows(load_scene(SCENE), model)  # scene order: the laptop landmark first
+    from slim_fg.relation_graph.home_placement import HomeModelConfig
+
+    laptop, *rows = home_rows(load_scene(SCENE), model, HomeModelConfig(temperature=1.0))  # the laptop first
     assert [(r.object_class, r.support_class, r.room_class) for r in (*rows, laptop)] == [
         ("cup", "counter", "kitchen"), ("cup", "desk", "bedroom"), ("laptop", "desk", "bedroom")]
     # the supports: the counter (kitchen), the desk and the laptop (bedroom), one instance each:

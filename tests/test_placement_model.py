@@ -188,7 +188,7 @@ def _brute_force_rejection(model: PlacementModel) -> dict[str, float]:
 
 def test_home_model_is_the_rejection_sampler_at_kappa_0():
     model = PlacementModel(_kb(), CONFIG)
-    p = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=0.0))
+    p = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=0.0, temperature=1.0))
     expected = _brute_force_rejection(model)
     np.testing.assert_allclose(p, [expected[i] for i in TOY.ids], rtol=1e-12)
     assert p.sum() == pytest.approx(1.0)
@@ -199,10 +199,10 @@ def test_home_model_is_the_rejection_sampler_at_kappa_0():
 
 def test_home_model_instances_and_sizes():
     model = PlacementModel(_kb(), CONFIG)
-    per_instance = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0))
+    per_instance = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0, temperature=1.0))
     raw = np.array([0.6, 0.6, 0.4 * 0.8, 0.4 * 0.2])  # every instance a place of its own
     np.testing.assert_allclose(per_instance, raw / raw.sum())
-    sized = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0, size_exponent=1.0))
+    sized = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0, size_exponent=1.0, temperature=1.0))
     # the home's tables have mean area 5/3: each weighs its area / (5/3); the desk is alone
     raw = np.array([0.6 * 0.6, 0.6 * 1.8, 0.4 * 0.8, 0.4 * 0.2 * 0.6])
     np.testing.assert_allclose(sized, raw / raw.sum())

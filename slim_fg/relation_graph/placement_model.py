@@ -68,13 +68,16 @@ class PlacementModelConfig:
     """
 
     source_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"captions": 1.0, "procthor": 1.0, "housekeep": 0.0}
+        default_factory=lambda: {"bddl": 0.0, "captions": 1.0, "homes": 1.0, "housekeep": 0.0, "ithor": 1.0,
+                                 "procthor": 1.0}
     )
     support_pseudocount: float = 100.0
     room_pseudocount: float = 10.0
     housekeep_weight: float = 0.0
     room_direct_weight: float = 1.0
-    conditional_weights: Mapping[str, float] = field(default_factory=dict)
+    conditional_weights: Mapping[str, float] = field(
+        default_factory=lambda: {"bddl": 0.0, "homes": 1.0, "ithor": 1.0}
+    )
     conditional_pseudocount: float = 10.0
 
     def without(self, sources: Sequence[str]) -> PlacementModelConfig:
@@ -106,7 +109,9 @@ class PlacementModelConfig:
             raise ValueError("PlacementModelConfig.source_weights must be finite and >= 0")
 
 
-#: The bundled model's constants (chosen on held-out data: docs/knowledge_base.md).
+#: The bundled model's constants (chosen on held-out data: docs/knowledge_base.md; AI2-THOR's,
+#: BEHAVIOR-1K's and the homes' weights and k on the ProcTHOR probe homes held out by halves,
+#: tools/choose_home_model.py; BEHAVIOR-1K's task-biased counts made every setting worse: 0).
 DEFAULT_PLACEMENT_CONFIG = PlacementModelConfig()
 
 
