@@ -5,8 +5,11 @@ cup of ``--scene``, default the two-room test scene at about 50 ms an episode) w
 ``--executor process --jobs J`` and on a Dask ``LocalCluster`` of ``J`` single-threaded worker
 processes, back to back, alternating which goes first for ``--rounds`` rounds, each into a fresh
 folder and without the report. Prints per run the wall time (start-up included: the pool's
-forkserver, the cluster's scheduler and nannies), episodes/s and the workers' busy share (the
-episodes' own wall time summed / (J x wall)); then the median episodes/s of each executor and
+forkserver, the cluster's scheduler and nannies), episodes/s, the workers' busy share (the
+episodes' own wall time summed / (J x wall)) and the parent process's CPU time per episode (the
+harness, and for the local cluster Dask's scheduler and client too: the executor's overhead,
+which competes with the workers for the cores and, unlike wall time, hardly depends on what
+else loads the machine); then the median episodes/s of each executor and
 their ratio (aim of issue 28: dask >= 0.8 x process on 2 cores). Also checks that both give the
 same records (timings aside).
 
@@ -31,14 +34,15 @@ DEFAULT_SCENE = REPO / "tests" / "data" / "search" / "two_rooms.yaml"
 TIMINGS = ("wall_time_s", "planning_time_s", "planning_times_s")
 
 
-def run_once(executor: str, config: BenchmarkConfig, out: Path) -> tuple[float, list[dict]]:
-    """Wall time [s] of one sweep into ``out`` and its records."""
-    started = time.perf_counter()
+def run_once(executor: str, config: BenchmarkConfig, out: Path) -> tuple[float, float, list[dict]]:
+    """Wall time [s] of one sweep into ``out``, this process's CPU time [s] during it (the
+    harness; with a local cluster also Dask's scheduler and client) and the records."""
+    started, cpu = time.perf_counter(), time.process_time()
     result = run_benchmark(config, out, progress=False, report=False)
-    wall = time.perf_counter() - started
+    wall, cpu = time.perf_counter() - started, time.process_time() - cpu
     if result.failed or not result.complete:
         raise SystemExit(f"{executor}: {len(result.failed)} episodes failed: {result.failed}")
-    return wall, list(result.records)
+    return wall, cpu, list(result.records)
 
 
 def comparable(records: list[dict]) -> list[dict]:
@@ -73,13 +77,14 @@ def main() -> None:
                     jobs=args.jobs,
                     executor=executor,
                 )
-                wall, records = run_once(executor, config, Path(tmp) / f"{executor}{round_}")
+                out = Path(tmp) / f"{executor}{round_}"
+                wall, cpu, records = run_once(executor, config, out)
                 busy = sum(r["wall_time_s"] for r in records) / (args.jobs * wall)
                 rates[executor].append(len(records) / wall)
                 print(
                     f"round {round_} {executor:>7} x{args.jobs}: {len(records)} episodes in "
                     f"{wall:6.1f} s = {rates[executor][-1]:5.1f} episodes/s, workers busy "
-                    f"{busy:.0%}",
+                    f"{busy:.0%}, parent CPU {1000 * cpu / len(records):.1f} ms/episode",
                     flush=True,
                 )
                 if reference is None:

@@ -192,15 +192,22 @@ def run_dask(
         }
         # A task whose worker dies is run again elsewhere by the scheduler (up to its
         # distributed.scheduler.allowed-failures, 3 by default, then KilledWorker); its future
-        # completes once either way, so every episode comes back exactly once.
-        for future in dask_as_completed(list(futures)):
+        # completes once either way, so every episode comes back exactly once. Results are
+        # gathered on the client's event loop as tasks finish (with_results), not by one
+        # blocking round trip per episode from this thread.
+        done = dask_as_completed(list(futures), with_results=True, raise_errors=False)
+        for future, value in done:
             spec = futures.pop(future)
-            try:
-                result, wall_time_s = future.result()
-            except Exception as exc:  # raised in the episode, KilledWorker, or cancelled
-                outcome = EpisodeOutcome(spec, None, _describe(exc), 0.0)
-            else:
+            if future.status == "finished":
+                result, wall_time_s = value
                 outcome = EpisodeOutcome(spec, result, None, wall_time_s)
+            else:  # the episode raised, KilledWorker, or cancelled: result() raises it here
+                try:
+                    future.result()
+                except Exception as exc:
+                    outcome = EpisodeOutcome(spec, None, _describe(exc), 0.0)
+                else:
+                    outcome = EpisodeOutcome(spec, None, f"task {future.status}", 0.0)
             future.release()
             yield outcome
     finally:
