@@ -21,6 +21,20 @@ distributed = pytest.importorskip("dask.distributed")
 import dask  # noqa: E402  (installed with dask.distributed)
 
 
+def on_cluster(tmp_path: Path, cluster, targets: tuple[str, ...], trials: int) -> BenchmarkConfig:
+    """A uds sweep of a placeholder scene on ``cluster``."""
+    scene = tmp_path / "tiny.yaml"
+    scene.write_text("# placeholder scene\n")
+    return BenchmarkConfig(
+        scenes=(str(scene),),
+        targets=targets,
+        methods=("uds",),
+        trials=trials,
+        executor="dask",
+        scheduler=cluster.scheduler_address,
+    )
+
+
 def strip(records):
     return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in records]
 
@@ -91,19 +105,10 @@ def test_on_worker_makes_file_paths_absolute(tmp_path: Path, monkeypatch):
 
 @pytest.mark.slow
 def test_dask_episode_that_raises_is_failed_and_retried(tmp_path: Path):
-    scene = tmp_path / "tiny.yaml"
-    scene.write_text("# placeholder scene\n")
     with distributed.LocalCluster(
         n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
     ) as cluster:
-        config = BenchmarkConfig(
-            scenes=(str(scene),),
-            targets=("cup", "laptop"),
-            methods=("uds",),
-            trials=2,
-            executor="dask",
-            scheduler=cluster.scheduler_address,
-        )
+        config = on_cluster(tmp_path, cluster, ("cup", "laptop"), trials=2)
         out = tmp_path / "out"
         first = run_benchmark(
             config, out, episode_fn=raising_episode, n_placements=two_placements, report=False
@@ -122,8 +127,6 @@ def test_dask_episode_that_raises_is_failed_and_retried(tmp_path: Path):
 
 @pytest.mark.slow
 def test_dask_episode_that_kills_its_workers_is_failed(tmp_path: Path):
-    scene = tmp_path / "tiny.yaml"
-    scene.write_text("# placeholder scene\n")
     # The scheduler gives up on a task after its workers died allowed-failures + 1 times.
     with (
         dask.config.set({"distributed.scheduler.allowed-failures": 1}),
@@ -131,17 +134,9 @@ def test_dask_episode_that_kills_its_workers_is_failed(tmp_path: Path):
             n_workers=1, processes=True, threads_per_worker=1, dashboard_address=None
         ) as cluster,
     ):
-        config = BenchmarkConfig(
-            scenes=(str(scene),),
-            targets=("cup",),
-            methods=("uds",),
-            trials=1,
-            executor="dask",
-            scheduler=cluster.scheduler_address,
-        )
         out = tmp_path / "out"
         result = run_benchmark(
-            config,
+            on_cluster(tmp_path, cluster, ("cup",), trials=1),
             out,
             episode_fn=worker_killing_episode,
             n_placements=one_placement,
