@@ -162,3 +162,16 @@ def test_chain_has_width_one_and_larger_slim_graphs_are_refused_at_once() -> Non
     big = read_factor_graph(DATA / "bp" / "slim_N8.fg.gz")
     with pytest.raises(SizeLimitError, match="--method bp"):
         check_exact_size(big)
+
+
+def test_loopy_bp_on_testfast_equals_libdai_printed_bp() -> None:
+    """The fixture also pins BP: libDAI's printed BP_SEQFIX marginals (every libDAI BP schedule
+    prints the same ones on this graph), to the printed 4 digits."""
+    from slim_fg.relation_graph.loopy_bp import run_loopy_bp
+
+    graph = read_factor_graph(LIBDAI / "testfast.fg")
+    bp = run_loopy_bp(graph)
+    assert bp.converged
+    got = dict(zip(graph.variable_names, bp.marginals))
+    for label, p in _libdai_out(LIBDAI / "testfast.out")["BP_SEQFIX"].items():
+        np.testing.assert_allclose(got[label], p, atol=5.1e-5, err_msg=f"x{label}")
