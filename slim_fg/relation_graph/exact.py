@@ -1,4 +1,4 @@
-"""Exact marginals of small discrete factor graphs: references for testing loopy BP.
+"""Exact marginals of discrete factor graphs of small treewidth, and references for testing BP.
 
 Input: :class:`~slim_fg.relation_graph.compiled.CompiledFactorGraph`.
 Output: one normalised marginal ``(card_i,)`` per variable.
@@ -14,7 +14,7 @@ independent references for tests:
   ``DiscreteMarginals.marginalProbabilities`` (slow: 30 s for the 5-entity SLiM graph).
 
 All are exponential in the graph's treewidth: the SLiM relation graph's cliques grow as 6**k with
-the number of entities (see docs/bp_engine.md for the sizes).
+the number of entities (sizes in docs/exact_inference.md).
 """
 
 from __future__ import annotations
