@@ -252,3 +252,29 @@ def test_counted_placements_given_the_room_and_no_double_counting():
     assert not np.allclose(m_both.direct_room, m_alone.direct_room)  # the room scores are another table
     np.testing.assert_allclose(PlacementModel(both, PlacementModelConfig(source_weights=weights).without(["ithor"]))
                                .support_given_object, m_alone.support_given_object)
+
+
+def test_explain_covers_the_counted_homes_and_the_home_model():
+    """``kb marginals --explain``: each source's weight in the KB and in the placement model, the
+    placements counted per room type, and step 5 equal to the home model on the entities' home."""
+    from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.relation_graph.explain import explain_support
+    from slim_fg.relation_graph.home_placement import DEFAULT_HOME_CONFIG
+
+    kb = load_knowledge_base()
+    rooms, supports = ["kitchen", "bedroom"], ["desk", "counter"]
+    text = explain_support(kb, "cup", "desk", rooms, supports=supports)
+    model = PlacementModel(kb)
+    assert text.sources["homes"]["weight"] == 0 and text.sources["homes"]["model_weight"] == 1
+    table = kb.room_support_table("cup", source="homes")
+    r, s = table.rooms.index("bedroom"), table.supports.index("desk")
+    assert text.counted["bedroom"]["homes"] == table.plausible[r, s]
+    cells = [(c, room) for c in ("desk", "counter") for room in rooms]
+    home = HomeSupports(tuple(f"{c}@{room}" for c, room in cells), tuple(c for c, _ in cells),
+                        tuple(room for _, room in cells), tuple(room for _, room in cells), np.ones(4),
+                        (("kitchen", "kitchen"), ("bedroom", "bedroom")))
+    p = home_placement(model, "cup", home, DEFAULT_HOME_CONFIG)
+    assert text.home == pytest.approx({"kitchen": p[0], "bedroom": p[1]})
+    lines = "\n".join(text.lines())
+    assert "homes       weight 0 (placement model 1)" in lines and "counted in bedrooms: homes" in lines
+    assert "its receptacle counts come from the same iTHOR rooms" in lines and lines.count("\n5. In one home") == 1

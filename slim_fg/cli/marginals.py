@@ -197,7 +197,8 @@ def run_marginals(args: argparse.Namespace) -> int:
         assert target is not None
         plain = marginals if model == "plain" else infer_relation_marginals(entities, kb, bp_config)
         rooms = [e for e in entities if kb.vocabulary.get(e).is_room]
-        text = explain_support(kb, target, explain, rooms, bp_marginal=on_in(plain.belief(target, explain)))
+        text = explain_support(kb, target, explain, rooms, bp_marginal=on_in(plain.belief(target, explain)),
+                               supports=[e for e in entities if e not in rooms])
         print()
         print("\n".join(text.lines()))
     if args.json_out:
