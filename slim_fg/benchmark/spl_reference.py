@@ -15,6 +15,9 @@ any searcher that does not know the placement (the paths of later stops are near
 set-TSP optimum, so read it as a reference, not a proof). No search runs; the detector and the
 oracle are the benchmark's own (:mod:`slim_fg.sim.sanity`).
 
+Several instances of one class (an imported ProcTHOR house: two mugs) are all present in every
+trial: their detecting cells form one set, and the reference drives to the nearest of them.
+
 Print it with ``python tools/spl_reference.py [--scene S] [--targets T ...]``.
 """
 
@@ -27,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from slim_fg.scene.model import Scene
-from slim_fg.search.trial import resolve_target
+from slim_fg.search.trial import resolve_target, target_instances
 from slim_fg.search.world import SearchWorld
 from slim_fg.sim.detector import Detector
 from slim_fg.sim.sanity import detects_from
@@ -82,7 +85,11 @@ def placement_reference(
     start = np.asarray(scene.start_pose[:2] if start_xy is None else start_xy, dtype=np.float64)
     from_start = grid.distances_from(start).at(free_xy)
     if cells is None:
-        cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
+        instances = target_instances(scene, obj)
+        if len(instances) > 1:  # all present at once: one stop set, seen when any one is
+            cells = [np.logical_or.reduce([detecting_cells(scene, world, o.id, 0) for o in instances])]
+        else:
+            cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
     oracle = [float(np.min(from_start[c])) if c.any() else float("inf") for c in cells]
     start_cell = int(np.argmin(np.linalg.norm(free_xy - start, axis=1)))
     distances: dict[int, NDArray[np.float64]] = {}  # stop cell -> path lengths to every free cell

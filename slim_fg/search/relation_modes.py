@@ -78,12 +78,16 @@ class PlacementTruth:
 
 
 def placement_truth(scene: Scene, target: SceneObject) -> PlacementTruth:
-    """The joint shares of ``target``'s placements over (room class, support class)."""
+    """The joint shares of ``target``'s placements over (room class, support class): those of
+    every instance of its class when the scene holds several (all present at once)."""
     landmarks = scene.landmarks()
     supports = tuple(sorted({o.class_name for o in landmarks} - {target.class_name}))
     rooms = tuple(sorted({r.class_name for r in scene.rooms})) or (NO_ROOM,)
     class_of = {o.id: o.class_name for o in landmarks}
-    placements = [p for p in target.placements if p.searchable] or list(target.placements)
+    instances = [o for o in scene.targets() if o.class_name == target.class_name] or [target]
+    placements = [p for o in instances for p in o.placements if p.searchable] or list(
+        target.placements
+    )
     if not placements:
         raise SearchError(f"target {target.id!r} has no placements: no truth to read")
     joint = np.zeros((len(rooms), len(supports) + 1))

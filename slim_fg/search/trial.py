@@ -184,7 +184,8 @@ def sensor_profile(scene: Scene, name: str | None) -> SensorProfile:
 def oracle_path_length(
     scene: Scene, world: SearchWorld, detector: Detector, target: SceneObject
 ) -> float:
-    """Shortest path [m] from the start to the nearest pose that can detect the target.
+    """Shortest path [m] from the start to the nearest pose that can detect the target, or any
+    other instance of its class in ``scene`` (all are present at once).
 
     :func:`slim_fg.sim.sanity.nearest_detecting_path_m` on the world's navigation grid: free
     cells within the target's effective range, tried in order of path length, the camera facing
@@ -192,7 +193,16 @@ def oracle_path_length(
     ``inf`` if none does (the same test ``slim-fg scene check`` applies to every placement).
     """
     field_ = world.navigation.distances_from(np.asarray(scene.start_pose[:2], dtype=np.float64))
-    return nearest_detecting_path_m(detector, target.id, world.navigation, field_)
+    return min(
+        nearest_detecting_path_m(detector, instance.id, world.navigation, field_)
+        for instance in target_instances(scene, target)
+    )
+
+
+def target_instances(scene: Scene, target: SceneObject) -> tuple[SceneObject, ...]:
+    """Every target object of ``target``'s class in ``scene``: the instances present together
+    in every trial (maps/README.md, "Several instances"); ``(target,)`` when it is the only one."""
+    return tuple(o for o in scene.targets() if o.class_name == target.class_name) or (target,)
 
 
 # --- the loop ------------------------------------------------------------------------------
@@ -318,5 +328,6 @@ __all__ = [
     "random_start_pose",
     "resolve_target",
     "sensor_profile",
+    "target_instances",
     "trial_start_pose",
 ]
