@@ -205,10 +205,8 @@ def test_recording_beliefs_changes_nothing_and_keeps_path_and_gmms(recorded):
             assert target in snap.gmms
 
 
-def test_belief_frames_show_path_cone_gmm_and_target_on_top(recorded, tmp_path, monkeypatch):
-    from slim_fg.search import plots
-
-    scene, log, _plain = recorded
+def _capture_frames(monkeypatch) -> list[dict]:
+    """What each frame of an animation draws, read off its figure before it is closed."""
     frames: list[dict] = []
     real_close = plt.close
 
@@ -216,26 +214,37 @@ def test_belief_frames_show_path_cone_gmm_and_target_on_top(recorded, tmp_path, 
         if fig is not None and fig.axes:
             ax = fig.axes[0]
             legends = [a for a in ax.get_children() if isinstance(a, Legend)]
-            gids = {a.get_gid() for a in ax.get_children() if a.get_gid()}
-            zorder = {c.get_gid(): c.get_zorder() for c in ax.collections if c.get_gid()}
+            artists = [a for a in ax.get_children() if a.get_gid()]
             frames.append({
                 "legends": [[t.get_text() for t in leg.get_texts()] for leg in legends],
                 "titles": [leg.get_title().get_text() for leg in legends],
-                "gids": gids, "zorder": zorder,
+                "gids": {a.get_gid() for a in artists},
+                "zorder": {c.get_gid(): c.get_zorder() for c in ax.collections if c.get_gid()},
+                "artists": artists, "texts": _texts(ax), "ax": ax,
             })
         real_close(fig)
 
     monkeypatch.setattr(plt, "close", close)
-    out = plots.animate_search(scene, log, tmp_path / "b.gif")
+    return frames
+
+
+def test_belief_frames_show_path_cone_gmm_and_target_on_top(recorded, tmp_path, monkeypatch):
+    from slim_fg.search import plots
+
+    scene, log, _plain = recorded
+    frames = _capture_frames(monkeypatch)
+    out = plots.animate_search(scene, log, tmp_path / "b.gif", landmarks="full")
     assert len(frames) == len(log.snapshots)
     assert all(f["legends"] == frames[0]["legends"] for f in frames)
     particles, search = (frames[0]["legends"][frames[0]["titles"].index(t)]
                          for t in ("particles (size: weight)", "search"))
-    assert particles[0] == "cup (target)" and {"sofa", "table", "counter"} <= set(particles)
+    assert particles[0] == "cup (target), on furniture tops"
+    assert {"sofa", "table", "counter"} <= set(particles)
     assert {"robot path so far", "next view pose (planned)\nand the path there"} <= set(search)
     for k, frame in enumerate(frames):
         z = frame["zorder"]
-        assert z["particles:target"] > max(v for g, v in z.items() if g != "particles:target")
+        target = [v for g, v in z.items() if g.startswith("particles:target")]
+        assert min(target) > max(v for g, v in z.items() if not g.startswith("particles:target"))
         assert {"view-cone", "robot"} <= frame["gids"]
         if k > 0:
             assert "path" in frame["gids"]
@@ -247,6 +256,129 @@ def test_belief_frames_show_path_cone_gmm_and_target_on_top(recorded, tmp_path, 
             gif.seek(k)
             sizes.add(gif.size)
         assert gif.n_frames == len(log.snapshots) and len(sizes) == 1
+
+
+#: Each mark of a belief frame (its gid) and the legend text that explains it.
+LEGEND_OF = {
+    "particles:target": "cup (target), on furniture tops",
+    "particles:target-floor": "cup on the floor: the resting\nlattice's floor points",
+    "path": "robot path so far", "robot": "robot now (arrow: heading)",
+    "view-cone": "its view cone", "view-cone-edge": "its view cone",
+    "earlier-view": "earlier view poses", "next-view": "next view pose (planned)",
+    "next-path": "next view pose (planned)\nand the path there",
+    "gmm": "target GMM fitted to this belief", "truth": "cup: where it truly is",
+    "found": "found here (last frame)",
+}
+
+
+def test_every_mark_of_a_belief_frame_has_a_legend_entry(recorded, tmp_path, monkeypatch):
+    from slim_fg.search import plots
+
+    scene, log, _plain = recorded
+    frames = _capture_frames(monkeypatch)
+    plots.animate_search(scene, log, tmp_path / "b.gif")
+    entries = [text for legend in frames[0]["legends"] for text in legend]
+    drawn = set().union(*(f["gids"] for f in frames))
+    assert {"particles:target", "particles:target-floor", "gmm", "truth"} <= drawn
+    for gid in drawn:
+        if gid.startswith("particles:") and not gid.startswith("particles:target"):
+            continue  # a landmark's particles: its class's entry (checked below)
+        assert any(text.startswith(LEGEND_OF[gid]) for text in entries), gid
+    ids = {o.id: o.class_name for o in scene.objects}
+    for gid in drawn:
+        if gid.startswith("particles:") and gid[10:] in ids:
+            assert ids[gid[10:]] in entries, gid
+
+
+def _colours(artist) -> set[str]:
+    """Every colour an artist is drawn in (hex, 'none' left out)."""
+    from matplotlib.colors import to_hex
+
+    out: set[str] = set()
+    for getter in ("get_color", "get_edgecolor", "get_facecolor", "get_markerfacecolor",
+                   "get_markeredgecolor"):
+        if not hasattr(artist, getter):
+            continue
+        value = getattr(artist, getter)()
+        if isinstance(value, str):
+            if value != "none":
+                out.add(to_hex(value))
+            continue
+        rows = np.asarray(value, dtype=np.float64)
+        if rows.size and rows.shape[-1] in (3, 4):
+            out |= {to_hex(r) for r in rows.reshape(-1, rows.shape[-1])}
+    return out
+
+
+def test_belief_frames_read_as_a_person_reads_them(recorded, tmp_path, monkeypatch):
+    """Red is the target's belief only; landmark particles faded; ellipses and particles
+    clipped to the map; every label above every mark; one naming for objects."""
+    from matplotlib.colors import to_hex
+
+    from slim_fg.scene.render import object_label
+    from slim_fg.search import plots
+
+    scene, log, _plain = recorded
+    frames = _capture_frames(monkeypatch)
+    plots.animate_search(scene, log, tmp_path / "b.gif")
+    lo, hi = scene.bounds_min[:2], scene.bounds_max[:2]
+    for frame in frames:
+        ax = frame["ax"]
+        red = to_hex(plots.TARGET_COLOUR)
+        for artist in frame["artists"]:
+            if not artist.get_gid().startswith("particles:target"):
+                assert red not in _colours(artist), artist.get_gid()
+        for text in frame["texts"]:
+            assert to_hex(text.get_color()) != red, text.get_text()
+        landmark = [a for a in frame["artists"] if a.get_gid().startswith("particles:")
+                    and not a.get_gid().startswith("particles:target")]
+        assert landmark and all(a.get_alpha() <= 0.25 for a in landmark)  # faded
+        for artist in frame["artists"]:
+            if artist.get_gid() in ("gmm", "particles:target", "particles:target-floor"):
+                clip = artist.get_clip_box()  # a rectangle clip path becomes a clip box
+                assert clip is not None and artist.get_clip_on(), artist.get_gid()
+                box = ax.transData.inverted().transform(clip.get_points())
+                assert box[0] == pytest.approx(lo) and box[1] == pytest.approx(hi)
+        top_mark = max(a.get_zorder() for a in frame["artists"])
+        labels = [t for t in frame["texts"] if t.get_text() not in ("1 m",)]
+        assert min(t.get_zorder() for t in labels) > top_mark
+        names = {t.get_text() for t in frame["texts"]}
+        for obj in scene.landmarks():
+            assert object_label(obj.id, obj.class_name, "\n") in names
+
+
+def test_landmark_particles_can_be_left_out(recorded, tmp_path, monkeypatch):
+    from slim_fg.search import plots
+
+    scene, log, _plain = recorded
+    frames = _capture_frames(monkeypatch)
+    plots.animate_search(scene, log, tmp_path / "b.gif", landmarks="off")
+    gids = set().union(*(f["gids"] for f in frames))
+    assert {g for g in gids if g.startswith("particles:")} <= {
+        "particles:target", "particles:target-floor"}
+    assert frames[0]["legends"][0][2:] == []  # no landmark classes in the particles' legend
+    with pytest.raises(ValueError, match="landmarks must be one of"):
+        plots.animate_search(scene, log, tmp_path / "c.gif", landmarks="dim")
+
+
+def test_the_view_cone_stops_at_walls():
+    from slim_fg.search.belief_gif import view_fan
+
+    scene = load_scene(SCENE)
+    height = float(scene.sensor.camera_height_m)
+    walls = [o.box for o in scene.obstacles if o.box.z_min <= height <= o.box.z_max]
+    start = scene.start_pose
+    for yaw in np.linspace(-np.pi, np.pi, 12, endpoint=False):
+        outline = view_fan(scene, (start[0], start[1], yaw), 1.2, 0.3, 40.0, height)
+        reach = np.hypot(*(outline[: len(outline) // 2] - start[:2]).T)
+        assert reach.max() < 40.0  # a wall or the bounds stopped every ray
+        inside = outline + 1e-3 * (start[:2] - outline)  # just before the hit, toward the robot
+        pts = np.column_stack([inside, np.full(len(inside), height)])
+        for box in walls:
+            assert not box.contains(pts).any()
+    # a free ray ends at the range: a 0.5 m cone from the start touches no wall
+    short = view_fan(scene, (start[0], start[1], 0.0), 0.5, 0.1, 0.5, height)
+    assert np.hypot(*(short[:73] - start[:2]).T) == pytest.approx(np.full(73, 0.5))
 
 
 def test_benchmark_map_marks_an_episodes_random_start() -> None:

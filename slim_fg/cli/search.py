@@ -65,6 +65,10 @@ def register(subparsers: Any) -> None:
         help="write the search path on the map (format by suffix: .png, .jpg, .pdf, .svg)",
     )
     parser.add_argument("--gif", default=None, help="write an animation of the beliefs (.gif)")
+    parser.add_argument(
+        "--gif-landmarks", choices=("faded", "off", "full"), default="faded",
+        help="the landmarks' particles in the --gif: faded (default), off, or full strength",
+    )
     parser.add_argument("--oracle", action="store_true", help="also compute the oracle path length")
     parser.add_argument(
         "--variant",
@@ -162,7 +166,7 @@ def _cmd_search(args: argparse.Namespace) -> int:
     if args.gif:
         from slim_fg.search.plots import animate_search
 
-        animate_search(scene, log, args.gif)
+        animate_search(scene, log, args.gif, landmarks=args.gif_landmarks)
         wrote.append(f"wrote {args.gif} (the beliefs, one frame per observation)")
     if wrote:  # after every file is in place: a failed write prints no "wrote"
         print("\n".join(wrote))

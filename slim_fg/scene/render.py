@@ -42,11 +42,23 @@ FURNITURE_EDGE = "#5b4a32"
 LEADER_COLOUR = "#555555"
 #: Markers of the scene (target stars, robot start) [points].
 STAR_SIZE = 12
+#: Labels lie above everything drawn on the map (beliefs and paths at 11-15): room names, object
+#: names, target names; their leader lines just below them.
+LABEL_ZORDER = {"room": 16.0, "object": 17.0, "target": 18.0, "leader": 15.9}
 
 
 def target_colour(k: int) -> str:
     """The colour of the scene's ``k``-th target (its stars and labels)."""
     return _TARGET_COLOURS[k % len(_TARGET_COLOURS)]
+
+
+def object_label(obj_id: str, class_name: str, sep: str = " ") -> str:
+    """The one naming of an object or room on every picture and page: its class, then its id
+    in brackets where the id is not just the class (``sofa``; ``tv stand (tv_bench)``,
+    ``sink (sink1)``, ``bedroom (bedroom_office)``)."""
+    if obj_id == class_name or obj_id == class_name.replace(" ", "_"):
+        return class_name
+    return f"{class_name}{sep}({obj_id})"
 
 
 def _polygon(ax: Any, box: Box, **kwargs: Any) -> None:
@@ -123,12 +135,14 @@ def draw_scene(
     background_map: str | Path | None = None,
     label_layout: LabelLayout | None = None,
     labels: SceneLabels | None = None,
+    target_colours: dict[str, str] | None = None,
 ) -> LabelLayout:
     """Draw ``scene`` from above onto matplotlib axes ``ax`` (for figures of other stages).
 
     Sets equal aspect, limits (bounds plus a margin; room below for the scale bar) and axis
-    labels. Layers (zorder): background map 0, rooms 1, walls/obstacles 3, furniture 4-5, room
-    labels 6, targets 6-8, start pose 9, scale bar 10; draw beliefs or paths at zorder >= 11.
+    labels. Layers (zorder): background map 0, rooms 1, walls/obstacles 3, furniture 4, targets
+    6-7, start pose 9, scale bar 10; draw beliefs or paths at zorder 11-15; the labels lie on top
+    (:data:`LABEL_ZORDER`, 16-18). Objects and rooms are named by :func:`object_label`.
     The legend is the caller's: :func:`scene_legend_entries` gives its entries.
 
     Parameters
@@ -141,6 +155,8 @@ def draw_scene(
     label_layout : label positions from an earlier call on an equal figure (skips the layout).
     labels : collect the labels here and leave their layout to the caller (who may add labels
         and points to avoid of its own, then calls :meth:`SceneLabels.lay_out`).
+    target_colours : colour of the stars and labels per target class (default: one of
+        :func:`target_colour` each); a search picture mutes the targets not searched.
 
     Returns
     -------
@@ -199,15 +215,13 @@ def draw_scene(
             labels.add(f"room:{room.id}", ax.text(
                 cx,
                 cy,
-                f"{room.class_name}\n({room.id})"
-                if room.id != room.class_name.replace(" ", "_")
-                else room.class_name,
+                object_label(room.id, room.class_name, "\n"),
                 ha="center",
                 va="center",
                 fontsize=11,
                 color="#6a5a45",
                 style="italic",
-                zorder=6,
+                zorder=LABEL_ZORDER["room"],
                 bbox={"facecolor": "white", "alpha": 0.55, "edgecolor": "none", "pad": 1.5},
             ), (float(cx), float(cy)), "room", region=np.asarray(room.polygon, dtype=np.float64))
 
@@ -230,17 +244,17 @@ def draw_scene(
             centre = (float(obj.box.center[0]), float(obj.box.center[1]))
             labels.add(f"object:{obj.id}", ax.text(
                 *centre,
-                obj.id.replace("_", " "),
+                object_label(obj.id, obj.class_name, "\n"),
                 ha="center",
                 va="center",
                 fontsize=6.5,
                 color="#2b2012",
-                zorder=5,
+                zorder=LABEL_ZORDER["object"],
                 path_effects=halo,
             ), centre, "object")
 
     for k, obj in enumerate(scene.targets()):
-        colour = target_colour(k)
+        colour = (target_colours or {}).get(obj.class_name, target_colour(k))
         centers = np.array([p.center[:2] for p in obj.placements])
         first = centers[obj.placement_index]
         for j, c in enumerate(centers):
@@ -275,11 +289,12 @@ def draw_scene(
                     va="center",
                     fontsize=7,
                     color=colour,
-                    zorder=8,
+                    zorder=LABEL_ZORDER["target"],
                     fontweight="bold",
                     bbox={"boxstyle": "round,pad=0.15", "facecolor": "white", "alpha": 0.9,
                           "edgecolor": colour, "linewidth": 0.6},
-                ), (float(c[0]), float(c[1])), "target", gap_pt=STAR_SIZE / 2, leader_zorder=6.5)
+                ), (float(c[0]), float(c[1])), "target", gap_pt=STAR_SIZE / 2,
+                    leader_zorder=LABEL_ZORDER["leader"])
 
     x, y, yaw = scene.start_pose
     length = 0.6
@@ -302,8 +317,8 @@ def draw_scene(
                            [x + 0.5 * length * np.cos(yaw), y + 0.5 * length * np.sin(yaw)]]),
                  MARKER_COST)
     if show_labels:
-        labels.add("start", ax.text(x, y, "start", ha="center", va="center", fontsize=7, zorder=9,
-                                    path_effects=halo),
+        labels.add("start", ax.text(x, y, "start", ha="center", va="center", fontsize=7,
+                                    zorder=LABEL_ZORDER["object"], path_effects=halo),
                    (float(x), float(y)), "marker", gap_m=r)
 
     # scale bar: 1 m (or 5 m for big scenes) at the lower left, below the bounds
@@ -354,13 +369,14 @@ def scene_legend_entries(
     show_placements: bool = True,
     leaders: bool = True,
     exclude_targets: Collection[str] = (),
+    target_colours: dict[str, str] | None = None,
 ) -> list[LegendEntry]:
     """Legend entries for what :func:`draw_scene` draws (walls, furniture, stars, start, ...).
 
     ``show_placements`` as given to :func:`draw_scene`: with it, the hollow stars and dotted lines
     of the other placements get an entry (when a target has more than one); ``leaders``: whether
     a leader line was drawn (:attr:`SceneLabels.leaders`); ``exclude_targets``: target classes
-    whose star the caller explains itself.
+    whose star the caller explains itself; ``target_colours`` as given to :func:`draw_scene`.
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -379,7 +395,7 @@ def scene_legend_entries(
     for k, obj in enumerate(scene.targets()):
         if obj.class_name in exclude_targets:
             continue
-        colour = target_colour(k)
+        colour = (target_colours or {}).get(obj.class_name, target_colour(k))
         entries.append((
             Line2D([], [], marker="*", markersize=STAR_SIZE, linestyle="none",
                    markerfacecolor=colour, markeredgecolor=colour),
