@@ -7,6 +7,7 @@ test_bench_dask_cluster.py."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
 from pathlib import Path
 
@@ -14,7 +15,13 @@ import pytest
 
 from slim_fg.benchmark import BenchmarkConfig, run_benchmark
 from slim_fg.benchmark.config import EpisodeSpec
-from slim_fg.benchmark.executors import on_worker
+from slim_fg.benchmark.executors import (
+    WorkerCheck,
+    WorkerMismatchError,
+    checked_episode,
+    on_worker,
+    worker_check,
+)
 from slim_fg.benchmark.synthetic import one_placement, synthetic_episode, two_placements
 
 distributed = pytest.importorskip("dask.distributed")
@@ -101,6 +108,27 @@ def test_on_worker_makes_file_paths_absolute(tmp_path: Path, monkeypatch):
     # A bundled scene's name (no such file here) and no KB are sent as they are.
     named = dataclasses.replace(spec, scene_path="apartment", kb_path=None)
     assert on_worker(named) == named
+
+
+def test_worker_check_names_what_the_worker_sees_otherwise(tmp_path: Path):
+    scene = tmp_path / "home.yaml"
+    scene.write_text("# placeholder scene\n")
+    spec = on_worker(EpisodeSpec(str(scene), "home", "cup", "uds", 0, 1, 0))
+    check = worker_check(spec)
+    sha = hashlib.sha256(b"# placeholder scene\n").hexdigest()
+    assert check.files[0] == ("scene", str(scene), sha)
+    assert {what for what, _, _ in check.files} == {"scene", "knowledge base", "vocabulary"}
+    expected = synthetic_episode(str(scene), "cup", "uds", 1, 0)
+    assert checked_episode(synthetic_episode, spec, check)[0] == expected
+    scene.write_text("# another scene\n")  # edited after the sweep was planned
+    with pytest.raises(WorkerMismatchError, match=rf"scene {scene} differs \(sha256 "):
+        checked_episode(synthetic_episode, spec, check)
+    scene.unlink()
+    with pytest.raises(WorkerMismatchError, match=rf"no scene file {scene}"):
+        checked_episode(synthetic_episode, spec, check)
+    older = WorkerCheck("0.0.1", ())
+    with pytest.raises(WorkerMismatchError, match=r"has slim-fg \S+, not 0.0.1: install the same"):
+        checked_episode(synthetic_episode, spec, older)
 
 
 @pytest.mark.slow

@@ -25,6 +25,7 @@ Three ways to run:
 from __future__ import annotations
 
 import asyncio
+import functools
 import logging
 import os
 import socket
@@ -36,6 +37,7 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 from slim_fg.benchmark.config import BenchmarkError
+from slim_fg.io_utils import file_sha256
 from slim_fg.workers import worker_pool
 
 if TYPE_CHECKING:
@@ -98,6 +100,87 @@ def _absolute(path: str) -> str:
     """The absolute path of an existing file; anything else as it is (a bundled scene's name,
     such as ``apartment``, is resolved by the worker's own installation)."""
     return os.path.abspath(path) if os.path.isfile(path) else path
+
+
+class WorkerMismatchError(BenchmarkError):
+    """A Dask worker does not see what the sweep was planned with (another slim-fg version,
+    or another or no scene / knowledge-base / vocabulary file at the path)."""
+
+
+@dataclass(frozen=True)
+class WorkerCheck:
+    """What a Dask worker must see as the submitting machine does.
+
+    Attributes
+    ----------
+    version : slim-fg's version.
+    files : ``(what, path, sha256)`` of the files an episode reads: the scene (when it is a
+        file here), the knowledge base (``--kb`` or the bundled one) and the bundled vocabulary.
+    """
+
+    version: str
+    files: tuple[tuple[str, str, str], ...]
+
+
+def worker_check(spec: EpisodeSpec) -> WorkerCheck:
+    """The :class:`WorkerCheck` of ``spec`` (as :func:`on_worker` sends it), from this machine."""
+    from slim_fg import __version__
+    from slim_fg.paths import default_kb_path, default_vocabulary_path
+
+    kb = spec.kb_path if spec.kb_path is not None else str(default_kb_path())
+    files = [("knowledge base", kb), ("vocabulary", str(default_vocabulary_path()))]
+    if os.path.isfile(spec.scene_path):
+        files.insert(0, ("scene", spec.scene_path))
+    return WorkerCheck(__version__, tuple((what, path, _sha256(path)) for what, path in files))
+
+
+def checked_episode(
+    episode_fn: EpisodeFn, spec: EpisodeSpec, check: WorkerCheck
+) -> tuple[dict, float]:
+    """:func:`timed_episode` on a Dask worker, once the worker is seen to have ``check``'s
+    slim-fg version and files (:class:`WorkerMismatchError` naming what differs otherwise).
+
+    The bundled KB and vocabulary are compared at the worker's own install paths, so they may
+    live elsewhere there; the scene and ``--kb`` files must be at the paths ``spec`` gives.
+    """
+    from slim_fg import __version__
+    from slim_fg.paths import default_kb_path, default_vocabulary_path
+
+    bundled = {"vocabulary": str(default_vocabulary_path())}
+    if spec.kb_path is None:
+        bundled["knowledge base"] = str(default_kb_path())
+    problems = (
+        [] if __version__ == check.version else [f"slim-fg {__version__}, not {check.version}"]
+    )
+    for what, path, expected in check.files:
+        here = bundled.get(what, path)
+        try:
+            found = _sha256(here)
+        except OSError:
+            problems.append(f"no {what} file {here}")
+            continue
+        if found != expected:
+            problems.append(
+                f"{what} {here} differs (sha256 {found[:12]}, the sweep's {expected[:12]})"
+            )
+    if problems:
+        raise WorkerMismatchError(
+            f"the worker on {socket.gethostname()} has {'; '.join(problems)}: install the same "
+            "slim-fg on every worker and give it the files at the same paths (docs/benchmark.md, "
+            "Sweeps on a cluster)"
+        )
+    return timed_episode(episode_fn, spec)
+
+
+def _sha256(path: str) -> str:
+    """sha256 of a file, cached per (path, size, mtime) in this process (OSError if missing)."""
+    stat = os.stat(path)
+    return _sha256_of(path, stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=64)
+def _sha256_of(path: str, size: int, mtime_ns: int) -> str:
+    return file_sha256(path)
 
 
 def _describe(exc: BaseException) -> str:
@@ -184,12 +267,18 @@ def run_dask(
             ) from None
     try:
         run = uuid.uuid4().hex[:8]  # task keys unique to this run: two sweeps never share one
-        futures = {
-            client.submit(
-                timed_episode, episode_fn, on_worker(spec), key=f"{spec.key}-{run}", pure=False
-            ): spec
-            for spec in specs
-        }
+        futures = {}
+        for spec in specs:
+            sent = on_worker(spec)
+            task = client.submit(
+                checked_episode,
+                episode_fn,
+                sent,
+                worker_check(sent),
+                key=f"{spec.key}-{run}",
+                pure=False,
+            )
+            futures[task] = spec
         # A task whose worker dies is run again elsewhere by the scheduler (up to its
         # distributed.scheduler.allowed-failures, 3 by default, then KilledWorker); its future
         # completes once either way, so every episode comes back exactly once. Results are
