@@ -263,12 +263,19 @@ class HomeSetResult:
 
 
 def evaluate_home_set(
-    name: str, scenes: Sequence[Any], model: PlacementModel, config: HomeModelConfig = DEFAULT_HOME_CONFIG
+    name: str,
+    scenes: Sequence[Any],
+    model: PlacementModel,
+    config: HomeModelConfig = DEFAULT_HOME_CONFIG,
+    classes: Sequence[str] | None = None,
 ) -> HomeSetResult:
-    """Score ``model`` on the homes ``scenes`` (see the module docstring)."""
-    rows = tuple(r for scene in scenes for r in home_rows(scene, model, config))
-    classes = sorted({r.object_class for r in rows})
-    per_class = {c: score_rows([r for r in rows if r.object_class == c]) for c in classes}
+    """Score ``model`` on the homes ``scenes`` (see the module docstring); ``classes``: only the
+    placements of these object classes (None: all)."""
+    keep = None if classes is None else set(classes)
+    rows = tuple(r for scene in scenes for r in home_rows(scene, model, config)
+                 if keep is None or r.object_class in keep)
+    per_class = {c: score_rows([r for r in rows if r.object_class == c])
+                 for c in sorted({r.object_class for r in rows})}
     return HomeSetResult(name, rows, score_rows(rows), per_class, reliability(rows))
 
 

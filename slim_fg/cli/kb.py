@@ -137,6 +137,9 @@ def register(subparsers: Any) -> None:
     evaluate.add_argument("--exclude-sources", default=None, metavar="S,S",
                           help="score the KB without these sources (e.g. procthor,ithor,homes: no "
                                "ProcTHOR-derived source); the placement model weighs them 0")
+    evaluate.add_argument("--classes", default=None, metavar="C,C",
+                          help="home model: score only the placements of these object classes "
+                               "(e.g. cup,laptop,coffee_machine: the targets)")
     evaluate.add_argument("--plot", default=None, metavar="OUT.png",
                           help="home model: reliability diagrams and per-class scores (PNG)")
     evaluate.set_defaults(func=_eval)
@@ -360,8 +363,8 @@ def _eval(args: argparse.Namespace) -> int:
         check_output_path(args.json, "--json")
     kb_path = Path(args.kb) if args.kb is not None else None
     load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
-    if args.plot is not None or args.exclude_sources is not None:
-        raise SceneError("--plot and --exclude-sources apply to --model home only")
+    if args.plot is not None or args.exclude_sources is not None or args.classes is not None:
+        raise SceneError("--plot, --classes and --exclude-sources apply to --model home only")
     scenes = [load_scene(p) for group in args.scene for p in group]
     try:
         result = evaluate_kb(scenes, kb_path, jobs=args.jobs, relation_model=args.model)
@@ -411,6 +414,9 @@ def _eval_homes(args: argparse.Namespace) -> int:
     excluded = parse_sources(args.exclude_sources) if args.exclude_sources is not None else ()
     kb = load_knowledge_base(Path(args.kb) if args.kb is not None else None)
     model = PlacementModel(kb, DEFAULT_PLACEMENT_CONFIG.without(excluded))
+    classes = None
+    if args.classes is not None:
+        classes = [kb.vocabulary.canonical(c.strip().replace("_", " ")) for c in args.classes.split(",") if c.strip()]
     names = [_set_name(group, k) for k, group in enumerate(args.scene)]
     if len(set(names)) < len(names):
         names = [f"{n} ({k + 1})" for k, n in enumerate(names)]
@@ -420,7 +426,7 @@ def _eval_homes(args: argparse.Namespace) -> int:
         homes = [s.name for s in scenes]
         if len(set(homes)) < len(homes):
             raise SceneError(f"--scene ({name}): scene names must be unique within a set")
-        results.append(evaluate_home_set(name, scenes, model))
+        results.append(evaluate_home_set(name, scenes, model, classes=classes))
     print(f"knowledge base {kb.name!r}" + (f" without {', '.join(excluded)}" if excluded else ""))
     for result in results:
         for line in table_lines(result):
