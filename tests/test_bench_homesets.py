@@ -63,8 +63,8 @@ def test_a_home_lacking_a_named_class_skips_the_pair(homes, tmp_path, capsys):
     out = tmp_path / "named"
     assert main(bench(homes, out, "--targets", "cup")) == 0
     printed = capsys.readouterr().out
-    assert "skipped 1 (home, target) pair(s) whose home lacks the class (c: cup)" in printed
-    assert "Skipped (home, target) pairs: 1 (the home has no target of the class): c: cup." in (
+    assert "skipped 1 (home, target) pair(s) whose home lacks the class, or any target object (c: cup)" in printed
+    assert "Skipped (home, target) pairs: 1 (the home has no target of the class, or '(no target)': none at all): c: cup." in (
         out / "table.md"
     ).read_text()
     records = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines()]
@@ -176,3 +176,24 @@ def test_a_rerun_with_fewer_settings_is_refused_more_extends(homes, tmp_path, ca
         "methods": ["uds", "ihs-unknown"],
         "rows": {"a": ["cup"], "b": ["cup", "laptop"], "c": ["laptop"]},
     }
+
+
+def test_a_home_without_any_target_is_skipped_in_a_set_and_refused_alone(tmp_path):
+    """An imported house whose every target instance failed the placement test has no target
+    object: one such home in a set is a counted skip, not the end of the sweep."""
+    scenes = []
+    for name in ("a", "b"):
+        path = tmp_path / f"{name}.yaml"
+        path.write_text("# placeholder\n")
+        scenes.append(str(path))
+    config = BenchmarkConfig(scenes=tuple(scenes), methods=("uds",), trials=1, seed=0)
+    plan = plan_sweep(
+        config,
+        n_placements=lambda scene, target: 1,
+        targets=lambda scene: ("cup",) if scene.endswith("a.yaml") else (),
+    )
+    assert {spec.scene for spec in plan.specs} == {"a"}
+    assert plan.skipped == (("b", "(no target)"),)
+    alone = BenchmarkConfig(scenes=(scenes[1],), methods=("uds",), trials=1, seed=0)
+    with pytest.raises(BenchmarkError, match="the home has no target object"):
+        plan_sweep(alone, n_placements=lambda s, t: 1, targets=lambda s: ())

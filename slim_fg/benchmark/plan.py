@@ -172,6 +172,10 @@ def _target_groups(
     return [(False, own)] * bool(own) + [(True, added)] * bool(added)
 
 
+#: The target of a skipped pair whose home has no target object at all (a set of homes).
+NO_TARGET = "(no target)"
+
+
 @dataclass(frozen=True)
 class SweepPlan:
     """The episodes of a sweep and the (home, target) pairs it skipped.
@@ -181,7 +185,8 @@ class SweepPlan:
     specs : every episode, ordered by scene, target (its own placements, then its added ones),
         trial, then method (trial-major puts the trial-0 episodes, the path figure, first).
     skipped : ``(scene label, target)`` of each named target a home lacks (``--targets``
-        given): no episode, counted in the report.
+        given), and ``(scene label, NO_TARGET)`` of a home with no target object in a sweep of
+        several homes: no episode, counted in the report.
     """
 
     specs: tuple[EpisodeSpec, ...]
@@ -215,7 +220,8 @@ def plan_sweep(
     Raises
     ------
     FileNotFoundError for a missing scene file; BenchmarkError when no home has a class of
-    ``config.targets`` (the message of the first home's lack) or a home has none of its own.
+    ``config.targets`` (the message of the first home's lack), or when the only home, or
+    every home, has no target object.
     """
     specs: list[EpisodeSpec] = []
     skipped: list[tuple[str, str]] = []
@@ -228,7 +234,10 @@ def plan_sweep(
         own_targets = config.targets is None
         classes = tuple(targets(scene_path)) if own_targets else tuple(config.targets or ())
         if not classes:
-            raise BenchmarkError(f"{scene_path}: the home has no target object")
+            if len(config.scenes) == 1:
+                raise BenchmarkError(f"{scene_path}: the home has no target object")
+            skipped.append((label, NO_TARGET))  # a set of homes: counted, not fatal
+            continue
         for target in classes:
             try:
                 groups = _target_groups(config, scene_path, target, n_placements, added_placements)
@@ -240,6 +249,8 @@ def plan_sweep(
                 continue
             for added, indices in groups:
                 specs += _cell_specs(config, scene_path, label, target, added, indices)
+    if not specs and not lacking:
+        raise BenchmarkError(f"none of the {len(config.scenes)} homes has a target object")
     found = {spec.target for spec in specs}
     for target, first in lacking.items():
         if target not in found:

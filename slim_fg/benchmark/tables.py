@@ -128,7 +128,8 @@ def skipped_note(skipped: Sequence[tuple[str, str]]) -> str:
     shown = "; ".join(f"{scene}: {target}" for scene, target in skipped[:20])
     more = f"; and {len(skipped) - 20} more" if len(skipped) > 20 else ""
     return (
-        f"Skipped (home, target) pairs: {len(skipped)} (the home has no target of the class): "
+        f"Skipped (home, target) pairs: {len(skipped)} (the home has no target of the class, or "
+        f"'(no target)': none at all): "
         f"{shown}{more}.\n\n"
     )
 

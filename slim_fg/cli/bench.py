@@ -163,7 +163,8 @@ def run(args: argparse.Namespace) -> int:
         pairs = ", ".join(f"{scene}: {target}" for scene, target in result.skipped[:5])
         more = f", and {len(result.skipped) - 5} more" if len(result.skipped) > 5 else ""
         print(
-            f"skipped {len(result.skipped)} (home, target) pair(s) whose home lacks the class "
+            f"skipped {len(result.skipped)} (home, target) pair(s) whose home lacks the class, "
+            "or any target object "
             f"({pairs}{more})"
         )
     print(
