@@ -5,8 +5,9 @@ For each size N the graph is the benchmark family of ``bench/bp/make_graphs.py``
 eps 1e-6), built in-process with ``CompiledFactorGraph.from_groups`` (build time not counted, as
 libDAI's ``run_s`` excludes construction). Every measurement runs in a **fresh process** (this
 script with ``--worker``), which times its first ``run_loopy_bp`` call (imports done; for the
-compiled schedules this includes numba's import and start-up) and then ``--repeats`` warm calls
-(median). The revisions alternate process by process (``--rounds`` rounds; medians over rounds),
+compiled schedules this includes numba's import and start-up), then ``--repeats`` warm calls
+(median), then the first call on another graph of the same size (seed 1: the per-graph set-up
+once the process is warm). The revisions alternate process by process (``--rounds`` rounds; medians over rounds),
 so the current tree and the ``--baseline`` revision (a ``git worktree``; default: the revision
 before the compiled sweeps) see the same load. Read the load average printed first.
 
@@ -110,7 +111,12 @@ def worker(root: Path, n: int, schedule: str, repeats: int) -> dict[str, Any]:
         t0 = time.perf_counter()
         res = run_loopy_bp(graph, cfg)
         times.append(time.perf_counter() - t0)
+    other, _ = slim_graph(n, seed=1)  # a graph this process has not seen: per-graph set-up
+    t0 = time.perf_counter()
+    run_loopy_bp(other, cfg)
+    first_other = time.perf_counter() - t0
     return {"first_s": first, "warm_s": statistics.median(times), "min_s": min(times),
+            "first_other_s": first_other,
             "iterations": res.iterations, "converged": bool(res.converged),
             "used": getattr(res, "schedule", schedule), "marginals": res.stacked().tolist()}
 
@@ -201,14 +207,17 @@ def report(n: int, got: dict[tuple[str, str], list[dict[str, Any]]],
     for (label, s), res in got.items():
         warm = statistics.median(r["warm_s"] for r in res)
         first = statistics.median(r["first_s"] for r in res)
+        other = statistics.median(r["first_other_s"] for r in res)
         point, gap = closest(np.array(res[0]["marginals"]), runs)
-        entry = {"warm_s": warm, "first_s": first, "min_s": min(r["min_s"] for r in res),
+        entry = {"warm_s": warm, "first_s": first, "first_other_s": other,
+                 "min_s": min(r["min_s"] for r in res),
                  "iterations": res[0]["iterations"], "converged": res[0]["converged"],
                  "used": res[0]["used"], "fixed_point": point, "maxabs": gap,
                  "ratio_stored": lib_s / warm, "ratio_issue": issue[1] / warm if issue else None}
         row["runs"][f"{label} {s}"] = entry
         print(f"  {label:12s} {s:10s} {warm:9.5f} s (min {entry['min_s']:.5f}, first "
-              f"{first:.4f} = {first / warm:5.1f}x warm) it={entry['iterations']:4d} "
+              f"{first:.4f} = {first / warm:5.1f}x warm; new graph {other / warm:4.2f}x) "
+              f"it={entry['iterations']:4d} "
               f"{'conv' if entry['converged'] else 'NOT conv'} | libDAI fastest / this: "
               f"stored {entry['ratio_stored']:5.2f}, issue "
               f"{entry['ratio_issue'] if issue else float('nan'):5.2f} | fp {point} "
