@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -121,13 +122,18 @@ def test_worker_check_names_what_the_worker_sees_otherwise(tmp_path: Path):
     expected = synthetic_episode(str(scene), "cup", "uds", 1, 0)
     assert checked_episode(synthetic_episode, spec, check)[0] == expected
     scene.write_text("# another scene\n")  # edited after the sweep was planned
-    with pytest.raises(WorkerMismatchError, match=rf"scene {scene} differs \(sha256 "):
+    with pytest.raises(
+        WorkerMismatchError,
+        match=rf"has another scene {re.escape(str(scene))} \(sha256 [0-9a-f]{{12}}, not {sha[:12]}\)",
+    ):
         checked_episode(synthetic_episode, spec, check)
     scene.unlink()
-    with pytest.raises(WorkerMismatchError, match=rf"no scene file {scene}"):
+    with pytest.raises(
+        WorkerMismatchError, match=rf"has no scene file {re.escape(str(scene))}; install"
+    ):
         checked_episode(synthetic_episode, spec, check)
     older = WorkerCheck("0.0.1", ())
-    with pytest.raises(WorkerMismatchError, match=r"has slim-fg \S+, not 0.0.1: install the same"):
+    with pytest.raises(WorkerMismatchError, match=r"has slim-fg \S+, not 0.0.1; install the same"):
         checked_episode(synthetic_episode, spec, older)
 
 

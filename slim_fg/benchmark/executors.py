@@ -160,12 +160,10 @@ def checked_episode(
             problems.append(f"no {what} file {here}")
             continue
         if found != expected:
-            problems.append(
-                f"{what} {here} differs (sha256 {found[:12]}, the sweep's {expected[:12]})"
-            )
+            problems.append(f"another {what} {here} (sha256 {found[:12]}, not {expected[:12]})")
     if problems:
         raise WorkerMismatchError(
-            f"the worker on {socket.gethostname()} has {'; '.join(problems)}: install the same "
+            f"the worker on {socket.gethostname()} has {'; '.join(problems)}; install the same "
             "slim-fg on every worker and give it the files at the same paths (docs/benchmark.md, "
             "Sweeps on a cluster)"
         )
