@@ -2,14 +2,17 @@
 
 Start the service with a simulated scene, then run this client against it::
 
-    slim-fg serve --simulate maps/apartment.yaml &
-    python examples/drive_simulated_robot.py --url http://127.0.0.1:8765 --target coffee_machine --seed 1
+    slim-fg serve --simulate apartment &
+    python examples/drive_simulated_robot.py --url http://127.0.0.1:8765 --target coffee_machine --seed 1 --keep
 
 It creates a session (``simulate: true``), then loops: post the view (the server's simulated
 detector looks from the camera pose), ask for the next view pose, "drive" there, until the
 target is found, the belief converges or the time (300 s of robot time) runs out. Open the
-printed page URL in a browser to watch the belief while it runs. The result equals
-``slim-fg search --scene SCENE --target T --seed S`` (same views, path and time).
+printed page URL in a browser to watch the belief while it runs (``--delay 1`` slows it down).
+At the end the session is deleted, and with it the page, unless ``--keep`` leaves it open (until
+the server's idle timeout, ``slim-fg serve --idle-timeout``, 900 s unused); the last line says
+which. The result equals ``slim-fg search --scene SCENE --target T --seed S`` (same views, path
+and time).
 
 Exit status: 0 when the target was found, 1 when the search ended without it, 2 on an error
 (the service unreachable, bad input).
@@ -35,7 +38,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="the service's token (default: $SLIM_FG_TOKEN)")
     parser.add_argument("--delay", type=float, default=0.0,
                         help="pause after each view [s], to watch the page (default 0)")
-    parser.add_argument("--keep", action="store_true", help="keep the session open at the end")
+    parser.add_argument("--keep", action="store_true",
+                        help="keep the session (and its page) open at the end; without it the "
+                        "session is deleted and the page's link answers 404")
     args = parser.parse_args(argv)
 
     import httpx
@@ -55,8 +60,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"session {session.id}: {session.target} in {session.scene} with {session.method}")
             print(f"watch it: {client.view_url(session.id)}", flush=True)
             result = drive_simulated_episode(client, session, on_step=pause)
-            if not args.keep:
+            if args.keep:
+                after = (f"the page stays at {client.view_url(session.id)} while the session is "
+                         "open (until the server's idle timeout)")
+            else:
                 client.delete_session(session.id)
+                after = "session deleted, and its page with it (pass --keep to keep them)"
     except ServiceError as exc:
         print(f"drive_simulated_robot: error: {exc.detail}", file=sys.stderr)
         return 2
@@ -68,7 +77,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     outcome = "FOUND" if result.success else f"NOT FOUND ({result.termination})"
     print(f"{outcome}\n  views: {result.views}\n  search time: {result.search_time_s:.1f} s\n"
-          f"  path length: {result.path_length_m:.2f} m")
+          f"  path length: {result.path_length_m:.2f} m\n{after}")
     return 0 if result.success else 1
 
 

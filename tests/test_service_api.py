@@ -543,3 +543,15 @@ def test_scenes_lists_only_the_scenes_a_session_can_load(robot):
 
 def test_simulate_takes_a_scene_name():
     assert ServiceConfig(simulate=Path("apartment")).simulate.name == "apartment.yaml"
+
+
+def test_the_target_belief_says_which_particles_rest_on_the_floor(sim):
+    info = _create(sim, target="cup", simulate=True, seed=2)
+    belief = sim.get(f"/sessions/{info['id']}/belief").json()
+    target = next(o for o in belief["objects"] if o["role"] == "target")
+    from slim_fg.vocabulary import load_vocabulary
+
+    half = 0.5 * load_vocabulary().get("cup").size_m[2]
+    assert target["floor_z"] == pytest.approx(0.0 + half + 0.06)  # two_rooms' floor at z = 0
+    assert all(o["floor_z"] is None for o in belief["objects"] if o["role"] == "landmark")
+    sim.delete(f"/sessions/{info['id']}")

@@ -78,16 +78,20 @@ def test_concurrent_sessions_each_give_their_own_episode():
 def test_serve_cli_with_the_example_client_finds_the_coffee_machine():
     """The issue's "done when": ``slim-fg serve --simulate maps/apartment.yaml`` and the example
     client find the coffee machine over HTTP, as ``slim-fg search`` does with that seed."""
-    process, url = start_serve("--simulate", str(ROOT / "maps" / "apartment.yaml"))
+    process, url = start_serve("--simulate", "apartment")  # the README's line: a scene name
     try:
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
         drive = subprocess.run(
             [sys.executable, str(EXAMPLES / "drive_simulated_robot.py"), "--url", url,
-             "--target", "coffee_machine", "--seed", "1"],
+             "--target", "coffee_machine", "--seed", "1", "--keep"],
             capture_output=True, text=True, timeout=300, env=env,
         )
         assert drive.returncode == 0, drive.stdout + drive.stderr
         assert "FOUND" in drive.stdout and "/view" in drive.stdout
+        page = drive.stdout.split("watch it: ", 1)[1].split()[0]
+        assert httpx.get(page, timeout=30).status_code == 200  # the page outlives the search
+        assert drive.stdout.rstrip().endswith("(until the server's idle timeout)")
+        drive_out = drive.stdout.rstrip().rsplit("\n", 1)[0] + "\n"  # without that last line
         search = subprocess.run(
             [sys.executable, "-m", "slim_fg.cli.main", "search", "--target", "coffee_machine",
              "--seed", "1"],
@@ -95,7 +99,7 @@ def test_serve_cli_with_the_example_client_finds_the_coffee_machine():
         )
         assert search.returncode == 0
         tail = search.stdout[search.stdout.index("views:"):]  # views, search time, path length
-        assert drive.stdout.endswith(tail), (drive.stdout, search.stdout)
+        assert drive_out.endswith(tail.split("wrote")[0]), (drive.stdout, search.stdout)
         bad = subprocess.run(
             [sys.executable, str(EXAMPLES / "drive_simulated_robot.py"), "--url", url,
              "--target", "sofa"],

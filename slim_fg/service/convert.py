@@ -70,9 +70,10 @@ def detection_out(detection: Detection, score: float | None = None) -> Detection
 
 
 def object_belief(
-    belief: ObjectParticles, role: str, max_particles: int | None
+    belief: ObjectParticles, role: str, max_particles: int | None, floor_z: float | None = None
 ) -> ObjectBelief:
-    """One object's particles; with ``max_particles``, the heaviest ones (weights renormalised)."""
+    """One object's particles; with ``max_particles``, the heaviest ones (weights renormalised);
+    ``floor_z``: the height at or below which a particle rests on the floor (the target's)."""
     positions, weights = belief.positions, belief.weights
     if max_particles is not None and positions.shape[0] > max_particles:
         keep = np.sort(np.argsort(-weights, kind="stable")[:max_particles])
@@ -88,6 +89,7 @@ def object_belief(
         n_particles=int(belief.positions.shape[0]),
         mean=(float(mean[0]), float(mean[1]), float(mean[2])),
         spread_m=float(np.sqrt(max(float(np.max(np.linalg.eigvalsh(covariance))), 0.0))),
+        floor_z=floor_z,
     )
 
 

@@ -281,6 +281,10 @@ class ObjectBelief(_Model):
     n_particles: int
     mean: tuple[float, float, float]
     spread_m: float
+    #: The target's particles at or below this height [m] rest on the floor: the resting
+    #: lattice's floor points (free floor no view has covered keeps its share); the others on
+    #: furniture tops. None for a landmark.
+    floor_z: float | None = None
 
 
 class GMMOut(_Model):

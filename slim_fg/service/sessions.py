@@ -56,6 +56,9 @@ ON_PLANNED_GOAL_M = 0.05
 
 #: A detection may lie this far outside the map's bounds [m] (noise of an object at a wall).
 DETECTION_MARGIN_M = 1.0
+#: A target particle within this height [m] above its centre's height on the floor rests on the
+#: floor (the resting lattice puts floor points 5 cm up; the lowest furniture top is higher).
+FLOOR_MARGIN_M = 0.06
 
 
 @dataclass
@@ -226,7 +229,8 @@ class Session:
     def belief(self, max_particles: int | None) -> Belief:
         """What the search believes now (caller holds :attr:`lock`); reads, draws nothing."""
         agent = self.agent
-        objects = [convert.object_belief(agent.target_belief, "target", max_particles)]
+        floor_z = float(self.scene.bounds_min[2]) + 0.5 * float(agent.target.size_m[2]) + FLOOR_MARGIN_M
+        objects = [convert.object_belief(agent.target_belief, "target", max_particles, floor_z)]
         objects += [
             convert.object_belief(agent.beliefs[lm.name], "landmark", max_particles)
             for lm in agent.landmarks

@@ -108,7 +108,8 @@ function label(text, x, y, color, font, size, placed) {
   // Text with a white halo, so it reads over particles, ellipses and walls alike; moved up or
   // down a line when it would cover a label already drawn (``placed``: their boxes).
   ctx.font = font;
-  const half = ctx.measureText(text).width / 2 + 2, px = frame.x(x);
+  const half = ctx.measureText(text).width / 2 + 2;
+  const px = Math.min(Math.max(frame.x(x), half + 1), ctx.canvas.width - half - 1);  // whole on the canvas
   const box = (py) => [px - half, py - size / 2 - 1, px + half, py + size / 2 + 1];
   const free = (b) => placed.every((q) => b[2] < q[0] || b[0] > q[2] || b[3] < q[1] || b[1] > q[3]);
   const offsets = [0, -(size + 4), size + 4];
@@ -122,6 +123,12 @@ function label(text, x, y, color, font, size, placed) {
   ctx.strokeText(text, px, py);
   ctx.fillStyle = color;
   ctx.fillText(text, px, py);
+}
+
+function nameOf(id, className) {
+  // The one naming of the map and the table (and of slim-fg's pictures): the class, and the id
+  // in brackets where it is not just the class ("sofa", "tv stand (tv_bench)").
+  return id === className || id === className.replace(/ /g, "_") ? className : `${className} (${id})`;
 }
 
 function centroid(points) {
@@ -141,22 +148,27 @@ function drawLabels() {
   const placed = [];
   map.rooms.forEach((room) => {
     const c = centroid(room.polygon);
-    label(room.class_name, c[0], c[1], "#607d8b", `bold 14px ${FONT}`, 14, placed);
+    label(nameOf(room.id, room.class_name), c[0], c[1], "#607d8b", `bold 14px ${FONT}`, 14, placed);
   });
   map.landmarks.forEach((o) => {
     const c = centroid(o.footprint);
-    label(o.class_name, c[0], c[1], "#4e342e", `11px ${FONT}`, 11, placed);
+    label(nameOf(o.id, o.class_name), c[0], c[1], "#4e342e", `11px ${FONT}`, 11, placed);
   });
 }
 
 function drawParticles(obj, color, base, gain, max) {
+  // Dots; the target's particles on the floor (z <= floor_z: the resting lattice's floor
+  // points) as rings, so that they read apart from those on furniture tops.
   ctx.fillStyle = color;
+  ctx.strokeStyle = color;
+  ctx.lineWidth = 1.5;
   const n = obj.weights.length;
+  const floor = obj.floor_z === null || obj.floor_z === undefined ? -Infinity : obj.floor_z;
   obj.positions.forEach((p, i) => {
     const r = Math.min(max, base + gain * Math.sqrt(obj.weights[i] * n));
     ctx.beginPath();
     ctx.arc(frame.x(p[0]), frame.y(p[1]), r, 0, 2 * Math.PI);
-    ctx.fill();
+    if (p[2] <= floor) ctx.stroke(); else ctx.fill();
   });
   return n;
 }
@@ -300,7 +312,7 @@ function showFacts(b) {
   const rows = b.relations.map((r) => {
     const best = Object.entries(r.probabilities).sort((x, y) => y[1] - x[1])[0];
     const tr = document.createElement("tr");
-    tr.append(el("td", r.object), el("td", `${best[0]} ${best[1].toFixed(2)}`),
+    tr.append(el("td", nameOf(r.object, r.class_name)), el("td", `${best[0]} ${best[1].toFixed(2)}`),
               el("td", r.cooccurrence.toFixed(2), "num"));
     return tr;
   });
