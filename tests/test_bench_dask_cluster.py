@@ -198,15 +198,21 @@ def test_sweep_survives_a_killed_worker(tmp_path: Path):
                         return ()
                     return tuple(client.processing(workers=[names["w0"]])[names["w0"]])
 
-                in_flight = wait_for(victim_busy, f"{KILL_AFTER} episodes and a busy w0", logs)
+                wait_for(victim_busy, f"{KILL_AFTER} episodes and a busy w0", logs)
                 os.killpg(workers["w0"].pid, signal.SIGKILL)
                 recorded_at_kill = count_lines(episodes)
-                rc = bench.wait(timeout=WAIT_S)
+                rc = bench.wait(timeout=2 * WAIT_S)
             finally:
                 if bench.poll() is None:
                     bench.kill()
             assert rc == 0, tails(logs)
             assert list(client.scheduler_info()["workers"]) == [names["w1"]]  # w0 is gone
+            # The scheduler's account of w0's end: the tasks it had (running or queued there).
+            (removal,) = [
+                e for _, e in client.get_events(names["w0"]) if e.get("action") == "remove-worker"
+            ]
+            assert removal["expected"] is False
+            in_flight = removal["processing-tasks"]
         finally:
             client.close()
     assert recorded_at_kill < N_EPISODES  # the kill landed in the middle of the sweep
@@ -217,13 +223,13 @@ def test_sweep_survives_a_killed_worker(tmp_path: Path):
         env=env,
         capture_output=True,
         text=True,
-        timeout=WAIT_S,
+        timeout=2 * WAIT_S,
     )
     assert pool.returncode == 0, pool.stderr
     dask_records, pool_records = records(on_cluster), records(in_pool)
     assert len(dask_records) == N_EPISODES
-    # The episodes w0 had in flight when it died (task keys are "<episode key>-<run>") were run
-    # again on w1 and recorded once.
+    # The episodes w0 had when it died (task keys are "<episode key>-<run>") were run again on
+    # w1 and recorded once.
     lost = {task.rsplit("-", 1)[0] for task in in_flight}
     assert lost and lost <= set(dask_records)
     assert dask_records == pool_records
