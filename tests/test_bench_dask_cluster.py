@@ -32,8 +32,7 @@ SCENE = "tests/data/search/two_rooms.yaml"  # relative to REPO, where the bench 
 TRIALS = 12
 METHODS = 5
 N_EPISODES = TRIALS * METHODS
-SWEEP = ["--scene", SCENE, "--targets", "cup", "--methods", "all", "--trials", str(TRIALS)]
-SWEEP += ["--seed", "11"]
+SWEEP = f"--scene {SCENE} --targets cup --methods all --trials {TRIALS} --seed 11".split()
 #: Episodes recorded before the kill: past every worker's first (slow, world-loading) episode.
 KILL_AFTER = 12
 #: Record fields that are timings (they differ between any two runs).
