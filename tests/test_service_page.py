@@ -38,3 +38,19 @@ def test_the_page_explains_the_resting_lattice_and_its_floor_rings():
     page = _static("view.html")
     assert "resting lattice" in page and "target particles on the floor" in page
     assert "nameOf(r.object, r.class_name)" in _static("view.js")  # the table's rows too
+
+
+@pytest.mark.skipif(NODE is None, reason="needs node to run the page's ray cast")
+def test_the_page_view_cone_stops_at_walls():
+    source = re.search(r"function reachAlong\(.*?\n\}", _static("view.js"), re.S)
+    assert source is not None
+    wall = {"kind": "wall", "footprint": [[3, -5], [3.2, -5], [3.2, 5], [3, 5]]}
+    shelf = {"kind": "obstacle", "footprint": [[1, -1], [1.5, -1], [1.5, 1], [1, 1]]}
+    rays = [[1, 0], [0.8, 0.6], [0, 1], [-1, 0]]
+    script = (f"const map = {{obstacles: {json.dumps([wall, shelf])}}};\n" + source.group(0)
+              + f"\nconsole.log(JSON.stringify({json.dumps(rays)}.map(([dx, dy]) => "
+              "reachAlong(0, 0, dx, dy, 4.0))));")
+    done = subprocess.run([NODE, "-e", script], capture_output=True, text=True, check=True, timeout=30)
+    # the wall at x = 3 stops +x at 3 m and (0.8, 0.6) at 3 / 0.8 m; the
+    # obstacle is not a wall (the camera sees over it); nothing stops +y or -x before 4 m
+    assert json.loads(done.stdout) == pytest.approx([3.0, 3.75, 4.0, 4.0])

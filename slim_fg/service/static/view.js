@@ -208,12 +208,36 @@ function drawPose(pose, color, size) {
   ctx.fill();
 }
 
+function reachAlong(ox, oy, dx, dy, far) {
+  // Distance [m] from (ox, oy) along the unit direction (dx, dy) to the first wall edge, at most
+  // ``far``: the view cone stops at walls, as in slim-fg's pictures (belief_gif.view_fan).
+  let best = far;
+  map.obstacles.forEach((o) => {
+    if (o.kind !== "wall" && o.kind !== "door_frame") return;
+    const f = o.footprint;
+    for (let i = 0; i < f.length; i++) {
+      const a = f[i], b = f[(i + 1) % f.length];
+      const ex = b[0] - a[0], ey = b[1] - a[1];
+      const den = dx * ey - dy * ex;
+      if (Math.abs(den) < 1e-12) continue;
+      const ax = a[0] - ox, ay = a[1] - oy;
+      const t = (ax * ey - ay * ex) / den, u = (ax * dy - ay * dx) / den;
+      if (t > 1e-9 && u >= 0 && u <= 1 && t < best) best = t;
+    }
+  });
+  return best;
+}
+
 function drawView(view) {
-  const x = frame.x(view.pose.x), y = frame.y(view.pose.y), yaw = -view.pose.yaw;
-  const half = (map.hfov_rad || 1.047) / 2, reach = 2.0 * frame.s;
+  const x = frame.x(view.pose.x), y = frame.y(view.pose.y);
+  const half = (map.hfov_rad || 1.047) / 2, far = 2.0, rays = 49;
   ctx.beginPath();
   ctx.moveTo(x, y);
-  ctx.arc(x, y, reach, yaw - half, yaw + half);
+  for (let i = 0; i < rays; i++) {
+    const a = view.pose.yaw - half + (2 * half * i) / (rays - 1);
+    const r = reachAlong(view.pose.x, view.pose.y, Math.cos(a), Math.sin(a), far);
+    ctx.lineTo(frame.x(view.pose.x + r * Math.cos(a)), frame.y(view.pose.y + r * Math.sin(a)));
+  }
   ctx.closePath();
   ctx.fillStyle = "rgba(44, 160, 44, 0.18)";
   ctx.fill();
