@@ -147,7 +147,7 @@ def test_cli_home_sets(tiny_kb: Path, tmp_path: Path, capsys: pytest.CaptureFixt
             "--json", str(out), "--plot", str(png)]
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert "home set kb: 1 home(s), 3 placement(s)" in printed and "home set b:" in printed
+    assert "home set kb: 1 home(s) with a scored placement, 3 placement(s)" in printed and "home set b:" in printed
     assert f"wrote {out}" in printed and f"wrote {png}" in printed and png.stat().st_size > 1000
     data = json.loads(out.read_text())
     assert [s["name"] for s in data["sets"]] == ["kb", "b"]

@@ -289,7 +289,7 @@ LABELS: dict[str, str] = {
 def table_lines(result: HomeSetResult) -> list[str]:
     """A set's table (each metric with its interval over homes), then the per-class breakdown."""
     s = result.scores
-    out = [f"home set {result.name}: {s.homes} home(s), {len(result.rows)} placement(s)"]
+    out = [f"home set {result.name}: {s.homes} home(s) with a scored placement, {len(result.rows)} placement(s)"]
     out.append(f"  {'metric':<14} {'value':>6}  {'95% interval (homes)':<20} {'n':>5}")
     for m in METRICS:
         out.append(f"  {LABELS[m]:<14} {s.values[m]:6.2f}  [{s.low[m]:5.2f}, {s.high[m]:5.2f}]{'':<7} {s.n[m]:5d}")
