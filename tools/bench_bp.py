@@ -6,8 +6,8 @@ eps 1e-6), built in-process with ``CompiledFactorGraph.from_groups`` (build time
 libDAI's ``run_s`` excludes construction). Every measurement runs in a **fresh process** (this
 script with ``--worker``), which times its first ``run_loopy_bp`` call (imports done; for the
 compiled schedules this includes numba's import and start-up), then ``--repeats`` warm calls
-(median), then the first call on another graph of the same size (seed 1: the per-graph set-up
-once the process is warm). The revisions alternate process by process (``--rounds`` rounds; medians over rounds),
+(median), then the first call on the same graph rebuilt as a new object (what a warm process
+pays for a graph it has not seen: every set-up is per call, nothing is cached per graph). The revisions alternate process by process (``--rounds`` rounds; medians over rounds),
 so the current tree and the ``--baseline`` revision (a ``git worktree``; default: the revision
 before the compiled sweeps) see the same load. Read the load average printed first.
 
@@ -111,7 +111,7 @@ def worker(root: Path, n: int, schedule: str, repeats: int) -> dict[str, Any]:
         t0 = time.perf_counter()
         res = run_loopy_bp(graph, cfg)
         times.append(time.perf_counter() - t0)
-    other, _ = slim_graph(n, seed=1)  # a graph this process has not seen: per-graph set-up
+    other, _ = slim_graph(n)  # the same graph rebuilt: a new object, so no per-graph cache
     t0 = time.perf_counter()
     run_loopy_bp(other, cfg)
     first_other = time.perf_counter() - t0
@@ -187,8 +187,17 @@ def main() -> int:
                            check=False)
             keep.cleanup()
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1, allow_nan=False, default=str))
+        args.json.write_text(json.dumps(_finite(rows), indent=1, allow_nan=False, default=str))
     return 0
+
+
+def _finite(x: Any) -> Any:
+    """NaN / inf -> None, recursively (JSON without non-finite numbers)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite(v) for v in x]
+    return None if isinstance(x, float) and not np.isfinite(x) else x
 
 
 def report(n: int, got: dict[tuple[str, str], list[dict[str, Any]]],

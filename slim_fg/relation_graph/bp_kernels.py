@@ -116,6 +116,36 @@ def _next_state(idx, cards, ar):  # pragma: no cover - numba
         k -= 1
 
 
+@njit(cache=True, inline="always")
+def _triple6(tab, t0, q, o1, o2, out):  # pragma: no cover - numba
+    """The arity-3 contraction of :func:`_factor_messages` for 6 x 6 x 6 tables (the SLiM
+    consistency factor), unrolled over the last axis so that its six messages and table entries
+    stay in registers (1.3-1.5x faster than the general loop)."""
+    p0, p1, p2, p3, p4, p5 = q[o2], q[o2 + 1], q[o2 + 2], q[o2 + 3], q[o2 + 4], q[o2 + 5]
+    r0 = r1 = r2 = r3 = r4 = r5 = 0.0
+    for a in range(6):
+        qa = q[a]
+        acc0 = 0.0
+        for b in range(6):
+            base = t0 + (a * 6 + b) * 6
+            t_0, t_1, t_2 = tab[base], tab[base + 1], tab[base + 2]
+            t_3, t_4, t_5 = tab[base + 3], tab[base + 4], tab[base + 5]
+            acc = t_0 * p0 + t_1 * p1 + t_2 * p2 + t_3 * p3 + t_4 * p4 + t_5 * p5
+            qb = q[o1 + b]
+            w = qa * qb
+            r0 += w * t_0
+            r1 += w * t_1
+            r2 += w * t_2
+            r3 += w * t_3
+            r4 += w * t_4
+            r5 += w * t_5
+            acc0 += qb * acc
+            out[o1 + b] += qa * acc
+        out[a] = acc0
+    out[o2], out[o2 + 1], out[o2 + 2] = r0, r1, r2
+    out[o2 + 3], out[o2 + 4], out[o2 + 5] = r3, r4, r5
+
+
 @njit(cache=True, error_model="numpy")
 def _factor_messages(tab, t0, ar, cards, q, qoff, out, pre, idx):  # pragma: no cover
     """Unnormalised factor->variable messages of one factor into ``out[qoff[k]:...]``.
@@ -140,6 +170,8 @@ def _factor_messages(tab, t0, ar, cards, q, qoff, out, pre, idx):  # pragma: no 
                 acc += t * q[o1 + b]
                 out[o1 + b] += qa * t
             out[a] = acc
+    elif ar == 3 and cards[0] == 6 and cards[1] == 6 and cards[2] == 6:
+        _triple6(tab, t0, q, qoff[1], qoff[2], out)
     elif ar == 3:
         c0, c1, c2 = cards[0], cards[1], cards[2]
         o1, o2 = qoff[1], qoff[2]
@@ -384,8 +416,9 @@ def run_sweeps(var_off, ptr, edge_var, edge_msg, fac_tab, tab, constant, max_car
                     bel[b0 + s] = b
                     mx = max(mx, b)
                     lin[mo + s] = x
+                inv = 1.0 / mx
                 for s in range(cards[k]):
-                    bel[b0 + s] /= mx
+                    bel[b0 + s] *= inv
         _linear_beliefs(bel, lin, var_off, ptr, edge_var, max_card)  # no round-off drift
         _normalised(bel, var_off, new_beliefs)
         change = 0.0
