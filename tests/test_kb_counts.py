@@ -109,3 +109,18 @@ def test_bddl_parser_reads_init_and_room_chain() -> None:
         ("mug.n.04", "ontop", "tray.n.01", "kitchen"),
         ("tray.n.01", "ontop", "countertop.n.01", "kitchen"),
     ]
+
+
+def test_build_adds_own_homes_to_the_bundled_corpus(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from slim_fg.knowledge_base import bundled_corpora, load_knowledge_base
+
+    out = tmp_path / "kb.json"
+    assert main(["kb", "build", "--sources", "homes", "--add", str(SCENE), "--out", str(out)]) == 0
+    kb = load_knowledge_base(out)
+    files = [c["file"] for c in kb.provenance["corpora"]]
+    assert files == [*(p.name for p in bundled_corpora(("homes",))), SCENE.name]
+    alone = build_knowledge_base(bundled_corpora(("homes",)), weights=ALL_ONE)
+    own = build_knowledge_base([SCENE], weights=ALL_ONE)
+    np.testing.assert_allclose(kb.source_counts["homes"], alone.source_counts["homes"] + own.source_counts["homes"],
+                               rtol=1e-9)
+    assert main(["kb", "build", "--add", str(SCENE), "--format", "scene", "--out", str(out)]) == 2

@@ -39,6 +39,9 @@ def register(subparsers: Any) -> None:
         ),
     )
     build.add_argument("corpus", nargs="*", metavar="CORPUS", help="corpus files (.gz is fine)")
+    build.add_argument("--add", nargs="+", default=(), metavar="FILE",
+                       help="mine these files as well as the bundled corpus (or the CORPUS files): "
+                            "e.g. your own homes' scene files (source homes)")
     build.add_argument(
         "--format",
         choices=("coco-json", "csv", "tsv", "text", "query-counts", "conceptnet", "procthor", "housekeep",
@@ -174,6 +177,12 @@ def _build(args: argparse.Namespace) -> int:
         corpora = bundled_corpora(sources)
     else:
         corpora = [Path(p) for p in args.corpus]
+    if args.add and args.format is not None:
+        from slim_fg.errors import CorpusError
+
+        raise CorpusError("--format applies to every corpus; with --add, let each file's format be detected")
+    corpora += [Path(p) for p in args.add]
+    if args.corpus or args.add:
         if sources is not None:
             corpora = [
                 p for p in corpora
