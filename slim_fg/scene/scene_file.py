@@ -80,6 +80,10 @@ _PLACEMENT_KEYS = {"position", "center", "yaw", "support", "searchable", "origin
 
 LineFinder = Callable[[str], "int | None"]
 
+#: YAML's safe loader, libyaml's C one where PyYAML has it (the same documents, 7x faster on an
+#: imported 10-room house; the pure-Python one took 0.5 s).
+_SAFE_LOADER: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
 _FIELD_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
 
 
@@ -496,7 +500,7 @@ def load_scene(
     try:
         with open_text(path) as handle:
             text = handle.read()
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_SAFE_LOADER)  # libyaml's C parser where built in
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{source}:{mark.line + 1}" if mark is not None else source
