@@ -16,17 +16,28 @@ import numpy as np
 
 from slim_fg.benchmark.kb_homes import HomeSetResult
 
-__all__ = ["plot_home_sets"]
+__all__ = ["plot_home_sets", "render_home_sets"]
 
 
 def plot_home_sets(results: Sequence[HomeSetResult], path: str | Path) -> Path:
-    """Draw ``results`` into ``path`` (PNG); returns the path."""
+    """Draw ``results`` into ``path`` (PNG, atomically); returns the path."""
+    from slim_fg.io_utils import atomic_write
+
+    data = render_home_sets(results)
+    out = Path(path)
+    with atomic_write(out, "wb", encoding=None) as handle:
+        handle.write(data)
+    return out
+
+
+def render_home_sets(results: Sequence[HomeSetResult]) -> bytes:
+    """The PNG bytes of the picture of ``results``."""
+    import io
+
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from slim_fg.io_utils import atomic_write
 
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.5))
     left.plot([0, 1], [0, 1], color="0.6", lw=1, ls="--")
@@ -58,8 +69,7 @@ def plot_home_sets(results: Sequence[HomeSetResult], path: str | Path) -> Path:
         right.set(ylim=(0, 1.05), title=f"per class: {first.name}")
         right.legend(fontsize=7, loc="lower right")
     fig.tight_layout()
-    out = Path(path)
-    with atomic_write(out, "wb") as handle:
-        fig.savefig(handle, format="png", dpi=110)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=110)
     plt.close(fig)
-    return out
+    return buffer.getvalue()

@@ -442,16 +442,27 @@ def _eval_homes(args: argparse.Namespace) -> int:
             print(line)
     for line in HOME_LEGEND:
         print(line)
+    outputs: list[tuple[str, str, bytes]] = []  # made in memory first: all files or none
     if args.json is not None:
         payload = {"kb": kb.name, "excluded_sources": list(excluded), "sets": [r.to_json() for r in results]}
-        with atomic_write(Path(args.json), "w") as handle:
-            handle.write(json.dumps(finite_or_null(payload), indent=1, allow_nan=False) + "\n")
-        print(f"wrote {args.json}")
+        text = json.dumps(finite_or_null(payload), indent=1, allow_nan=False) + "\n"
+        outputs.append((args.json, "the scores as JSON", text.encode("utf-8")))
     if args.plot is not None:
-        from slim_fg.benchmark.kb_homes_plot import plot_home_sets
+        from slim_fg.benchmark.kb_homes_plot import render_home_sets
 
-        plot_home_sets(results, args.plot)
-        print(f"wrote {args.plot}")
+        outputs.append((args.plot, "reliability diagrams and per-class scores", render_home_sets(results)))
+    written: list[Path] = []
+    try:
+        for path, _, data in outputs:
+            with atomic_write(Path(path), "wb", encoding=None) as handle:
+                handle.write(data)
+            written.append(Path(path))
+    except BaseException:
+        for done in written:
+            done.unlink(missing_ok=True)
+        raise
+    for path, what, _ in outputs:
+        print(f"wrote {path} ({what})")
     return 0
 
 
