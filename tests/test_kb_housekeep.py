@@ -305,7 +305,8 @@ def test_splits() -> None:
 def test_show_notes(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["kb", "show", "--pair", "cup", "desk"]) == 0
     out = capsys.readouterr().out
-    assert "notes: bddl and conceptnet and housekeep and ithor weight 0: listed for reference, not counted" in out
+    assert "notes: bddl and conceptnet and homes and housekeep and ithor weight 0: listed for reference, not counted" in out
+    assert "homes and ithor enter the placement model instead" in out
     assert "fractional counts: a count is the sum of weight x source count (procthor 0.5)" in out
     assert "Housekeep counts votes / 10" in out
     assert "housekeep also holds conditional votes" in out

@@ -317,6 +317,12 @@ def _show_notes(kb: Any, records: list[dict[str, Any]], pair: bool) -> list[str]
     zero = [s for s, w in weights.items() if w == 0]
     if zero:
         notes.append(f"{' and '.join(zero)} weight 0: listed for reference, not counted in the distribution")
+        from slim_fg.relation_graph.placement_model import DEFAULT_PLACEMENT_CONFIG
+
+        used = [s for s in zero if DEFAULT_PLACEMENT_CONFIG.source_weights.get(s, 0.0) > 0]
+        if used:
+            notes.append(f"{' and '.join(used)} enter the placement model instead (where an object stands; "
+                         "slim-fg kb marginals --target X --explain Y)")
     fractional = [f"{s} {w:g}" for s, w in weights.items() if w not in (0.0, 1.0)]
     shown = [v for r in records for v in r["counts"].values()]
     shown += [v for r in records for part in r.get("sources", {}).values() for v in part["counts"].values()]
