@@ -228,7 +228,11 @@ def plan_sweep(
     lacking: dict[str, MissingTargetError] = {}
     for scene_path in config.scenes:
         if not Path(scene_path).is_file():
-            raise FileNotFoundError(f"scene file not found: {scene_path}")
+            from slim_fg.paths import maps_dir
+            from slim_fg.scene.catalog import missing_scene_message, scene_names
+
+            names = list(scene_names([maps_dir()]))
+            raise FileNotFoundError(missing_scene_message(scene_path, names))
     for scene_path in config.scenes:
         label = scene_label(scene_path)
         own_targets = config.targets is None

@@ -127,7 +127,12 @@ def run(args: argparse.Namespace) -> int:
     from slim_fg.paths import default_scene_path
     from slim_fg.search.variants import parse_variant, with_relations
 
-    scenes = tuple(args.scenes) if args.scenes else (str(default_scene_path()),)
+    from slim_fg.scene.catalog import resolve_scene
+
+    # a path stays as given (sweep folders store it); a name becomes its bundled file
+    scenes = tuple(str(resolve_scene(s)) for s in args.scenes) if args.scenes else (
+        str(default_scene_path()),
+    )
     config = BenchmarkConfig(
         scenes=scenes,
         targets=parse_targets(args.targets) if args.targets is not None else None,
