@@ -265,22 +265,21 @@ def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BP
                 f"{par.damping}) converged in {config.max_iter} iterations: largest belief "
                 f"change {out.max_change:.3g} > tol {config.tol:g}"), stacklevel=3)
         return replace(out, config=replace(par, warn=config.warn), schedule="auto: parallel")
-    eng = _Engine(graph, config, classes=schedule == "sequential" and config.log_domain)
-    n_colours = max(1, len(eng.classes))
-    plan = None
-    if schedule != "parallel" and not config.log_domain:
+    plan, eng = None, None
+    if schedule != "parallel" and not config.log_domain:  # compiled sweeps, no numpy engine
         plan = sweep_plan(graph, "colour" if schedule == "sequential" else "file")
         beliefs, it, change, history, msg = run_plan(plan, config.damping, config.tol,
                                                      config.max_iter)
         n_colours = plan.n_classes
-    elif eng.uniform_card and schedule == "parallel" and not (
-        config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
-    ):
-        with _blas_threads(config.blas_threads, graph):
-            beliefs, it, change, history, msg = _run_parallel_uniform(eng, config)
     else:
+        eng = _Engine(graph, config, classes=schedule == "sequential")
+        n_colours = max(1, len(eng.classes))
+        fast = eng.uniform_card and schedule == "parallel" and not (
+            config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
+        )
         with _blas_threads(config.blas_threads, graph):
-            beliefs, it, change, history, msg = _run_generic(eng, config)
+            beliefs, it, change, history, msg = (
+                _run_parallel_uniform if fast else _run_generic)(eng, config)
     converged = change <= config.tol
     if not converged and config.warn:
         warnings.warn(
@@ -291,23 +290,34 @@ def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BP
             ),
             stacklevel=3,
         )
-    margs = tuple(
-        beliefs[eng.offsets[i]:eng.offsets[i + 1]].copy() for i in range(graph.n_variables)
-    )
-    for i, m in enumerate(margs):
-        if not (np.isfinite(m).all() and m.sum() > 0):
-            ids = sorted(int(g.factor_ids[f]) for g in graph.groups
-                         for f in np.flatnonzero((g.scopes == i).any(1)))
-            raise InconsistentEvidenceError(
-                f"loopy BP: the belief of variable {graph.variable_names[i]} has no positive "
-                f"state (the evidence cannot hold); its factors: {describe_factors(graph, ids)}"
-            )
+    offsets = graph.state_offsets
+    margs = tuple(np.split(beliefs.copy(), offsets[1:-1])) if graph.n_variables else ()
+    for i in _variables_without_belief(beliefs, offsets)[:1]:
+        ids = sorted(int(g.factor_ids[f]) for g in graph.groups
+                     for f in np.flatnonzero((g.scopes == i).any(1)))
+        raise InconsistentEvidenceError(
+            f"loopy BP: the belief of variable {graph.variable_names[i]} has no positive "
+            f"state (the evidence cannot hold); its factors: {describe_factors(graph, ids)}"
+        )
     _LOG.info("loopy BP %s: %d iterations, change %.3g", schedule, it, change)
     return BPResult(margs, it, change, converged, config, n_colours, tuple(history),
                     graph.variable_names, _log_z(eng, plan, msg) if log_z else float("nan"),
                     schedule)
 
 
-def _log_z(eng: _Engine, plan: SweepPlan | None, msg: NDArray[np.float64]) -> float:
+def _variables_without_belief(beliefs: NDArray[np.float64], offsets: NDArray[np.int64]) -> list[int]:
+    """Variables whose final belief has a non-finite entry or no positive state."""
+    if offsets.size < 2:
+        return []
+    ok = np.isfinite(beliefs)
+    good = np.logical_and.reduceat(ok, offsets[:-1]) & (
+        np.add.reduceat(np.where(ok, beliefs, 0.0), offsets[:-1]) > 0)
+    return [int(i) for i in np.flatnonzero(~good)]
+
+
+def _log_z(eng: _Engine | None, plan: SweepPlan | None, msg: NDArray[np.float64]) -> float:
     """Bethe log Z: compiled when a sweep plan exists, else numpy."""
-    return plan_log_z(plan, msg) if plan is not None else _bethe_log_z(eng, msg)
+    if plan is not None:
+        return plan_log_z(plan, msg)
+    assert eng is not None
+    return _bethe_log_z(eng, msg)
