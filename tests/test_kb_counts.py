@@ -124,3 +124,16 @@ def test_build_adds_own_homes_to_the_bundled_corpus(tmp_path: Path, capsys: pyte
     np.testing.assert_allclose(kb.source_counts["homes"], alone.source_counts["homes"] + own.source_counts["homes"],
                                rtol=1e-9)
     assert main(["kb", "build", "--add", str(SCENE), "--format", "scene", "--out", str(out)]) == 2
+
+
+def test_per_room_table_of_two_files_of_one_source(tmp_path: Path) -> None:
+    """judged = all placements of the object in that room type, summed over the source's files."""
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    a.write_text("object,relation,support,room,count\ncup,On,desk,bedroom,3\ncup,On,table,bedroom,1\n")
+    b.write_text("object,relation,support,room,count\ncup,On,coffee table,bedroom,4\n")
+    kb = build_knowledge_base([a, b], weights=ALL_ONE)
+    table = kb.room_support_table("cup", source="homes")
+    r = table.rooms.index("bedroom")
+    shares = {s: table.plausible[r, k] / table.judged[r, k] for k, s in enumerate(table.supports)}
+    assert shares == {"desk": 3 / 8, "table": 1 / 8, "coffee table": 4 / 8}
+    assert kb.counts("cup", "bedroom")["In"] == 8 and kb.counts("cup", "desk")["On"] == 3

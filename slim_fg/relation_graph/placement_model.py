@@ -26,7 +26,9 @@ out (its room scores, another table, stay); a file given twice to ``kb build`` i
 
 The counts are the KB's per-source counts weighted by :attr:`PlacementModelConfig.source_weights`
 (Housekeep's pairwise counts, e.g. "receptacle In room", are one of them). Constants are chosen
-on held-out data, never on a scene (``tools/choose_placement_model.py``, docs/knowledge_base.md).
+on held-out data, never on an evaluated scene (``tools/choose_placement_model.py``; the count
+sources' weights and ``k`` on the ProcTHOR probe homes by halves, ``tools/choose_home_model.py``;
+docs/knowledge_base.md).
 
 :meth:`PlacementModel.prior` turns this into a scene's
 :class:`~slim_fg.relation_graph.placement.PlacementPrior`: P(r) renormalised over the room classes
