@@ -278,3 +278,18 @@ def test_explain_covers_the_counted_homes_and_the_home_model():
     lines = "\n".join(text.lines())
     assert "homes       weight 0 (placement model 1)" in lines and "counted in bedrooms: homes" in lines
     assert "its receptacle counts come from the same iTHOR rooms" in lines and lines.count("\n5. In one home") == 1
+
+
+def test_home_prior_gives_the_belief_stage_the_home_models_instance_mass():
+    from slim_fg.relation_graph.home_placement import home_prior
+
+    model = PlacementModel(_kb(), CONFIG)
+    config = HomeModelConfig(instance_exponent=1.0, temperature=1.0)
+    p = home_placement(model, "cup", TOY, config)
+    prior = home_prior(model, "cup", TOY, config, rest=0.2)
+    for k in range(len(TOY)):  # the belief stage: P(r) P(c | r) / n(c, r)
+        r, c = TOY.room_classes[k], TOY.classes[k]
+        n = sum(1 for j in range(len(TOY)) if TOY.room_classes[j] == r and TOY.classes[j] == c)
+        assert prior.room_probability(r) * prior.support_probability(c, r) / n == pytest.approx(0.8 * p[k])
+    with pytest.raises(ValueError, match="rest"):
+        home_prior(model, "cup", TOY, config, rest=1.0)

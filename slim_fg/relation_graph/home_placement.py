@@ -33,10 +33,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from slim_fg.relation_graph.placement import PlacementPrior
 from slim_fg.relation_graph.placement_model import PlacementModel
 
-__all__ = ["DEFAULT_HOME_CONFIG", "HomeModelConfig", "HomeSupports", "cells", "home_placement", "home_supports",
-           "room_scores"]
+__all__ = ["DEFAULT_HOME_CONFIG", "HomeModelConfig", "HomeSupports", "cells", "home_placement", "home_prior",
+           "home_supports", "room_scores"]
 
 
 @dataclass(frozen=True)
@@ -183,3 +184,31 @@ def cells(p: NDArray[np.float64], supports: HomeSupports) -> dict[tuple[str, str
     for k, key in enumerate(zip(supports.rooms, supports.classes)):
         out[key] = out.get(key, 0.0) + float(p[k])
     return out
+
+
+def home_prior(
+    model: PlacementModel,
+    obj: str,
+    supports: HomeSupports,
+    config: HomeModelConfig = DEFAULT_HOME_CONFIG,
+    *,
+    rest: float = 0.0,
+) -> PlacementPrior:
+    """The home model as the belief stage's :class:`PlacementPrior` (an interface for the search;
+    not used by it yet): P(room class r) = the home model's mass in rooms of class r, and
+    P(c | r) = (1 - ``rest``) x its mass on class c there / P(r), so that the belief stage's
+    instance mass P(r) P(c | r) / n(c, r) is the home model's P(instance) x (1 - ``rest``) when
+    the instances of one (room class, class) share their mass (gamma = 0); ``rest`` in [0, 1) is
+    kept for untracked places (the floor)."""
+    if not 0.0 <= rest < 1.0:
+        raise ValueError(f"rest must be in [0, 1), got {rest}")
+    p = home_placement(model, obj, supports, config)
+    rooms = tuple(sorted({r for r in supports.room_classes if r})) or ("",)
+    classes = tuple(sorted(set(supports.classes)))
+    mass = np.zeros((len(rooms), len(classes)))
+    for k, (c, r) in enumerate(zip(supports.classes, supports.room_classes)):
+        if r in rooms:
+            mass[rooms.index(r), classes.index(c)] += p[k]
+    room = mass.sum(axis=1)
+    table = (1.0 - rest) * mass / np.maximum(room[:, None], 1e-300)
+    return PlacementPrior(rooms, classes, room, table, origin="home-model")
