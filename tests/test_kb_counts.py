@@ -137,3 +137,11 @@ def test_per_room_table_of_two_files_of_one_source(tmp_path: Path) -> None:
     shares = {s: table.plausible[r, k] / table.judged[r, k] for k, s in enumerate(table.supports)}
     assert shares == {"desk": 3 / 8, "table": 1 / 8, "coffee table": 4 / 8}
     assert kb.counts("cup", "bedroom")["In"] == 8 and kb.counts("cup", "desk")["On"] == 3
+
+
+def test_a_small_landmark_on_a_support_counts_its_room_once() -> None:
+    scene = load_scene(SCENE)  # the laptop stands on the bedroom desk
+    laptop = [r for r in home_records(scene) if r.obj == "laptop"]
+    assert laptop == [type(laptop[0])("laptop", "On", "desk", "bedroom", 1.0)]
+    kb = build_knowledge_base([SCENE], weights=ALL_ONE)
+    assert kb.counts("laptop", "bedroom")["In"] == 1 and kb.counts("desk", "bedroom")["In"] == 1

@@ -201,14 +201,16 @@ def home_records(scene: Any) -> list[CountRecord]:
     vocab = load_vocabulary()
     by_id = {o.id: o.class_name for o in scene.objects}
     where: list[tuple[str, Any, str | None]] = []  # (class, position, support id)
+    placed: set[str] = set()  # small landmarks counted as placements (their room once, there)
     for obj in scene.objects:
         if obj.is_target:
             where += [(obj.class_name, p.center, p.support) for p in obj.placements if not p.added]
         elif obj.support is not None and vocab.get(obj.class_name).size_class == "small":
             where.append((obj.class_name, obj.box.center, obj.support))
+            placed.add(obj.id)
     for small in getattr(scene, "small_objects", ()) or ():
         where.append((small.class_name, small.position, small.support))
-    landmarks = [o for o in scene.objects if not o.is_target]
+    landmarks = [o for o in scene.objects if not o.is_target and o.id not in placed]
     points = [w[1] for w in where] + [o.box.center for o in landmarks]
     rooms = scene.room_at(np.array(points)[:, :2]) if points and scene.rooms else np.full(len(points), -1)
     room_of = [scene.rooms[int(k)].class_name if k >= 0 else "" for k in rooms]
