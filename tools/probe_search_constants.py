@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from slim_fg.benchmark.config import episode_seed  # noqa: E402
-from slim_fg.benchmark.plan import scene_label, scene_placements  # noqa: E402
+from slim_fg.benchmark.plan import scene_label, scene_placements, scene_target_classes  # noqa: E402
 from slim_fg.search import agent as agent_module  # noqa: E402
 from slim_fg.search.episode import run_episode  # noqa: E402
 from slim_fg.search.variants import episode_config  # noqa: E402
@@ -76,14 +76,21 @@ def _look_time_episode(job: tuple[float, str, str, str, int, int]) -> tuple[floa
     return value, mode, float(r["success"]), float(r["views"]), _spl(r)
 
 
+def _te(record: dict[str, Any]) -> float:
+    """Time efficiency: success x T* / max(T*, T), T* = oracle path / 1 m/s + one 10 s look."""
+    best = float(record["oracle_path_length_m"]) / 1.0 + 10.0
+    return float(record["success"]) * best / max(best, float(record["search_time_s"]))
+
+
 def _share_episode(
-    job: tuple[float, str, str, str, int, int, str],
-) -> tuple[float, str, float, float, float]:
-    value, mode, scene, target, seed, placement, variant = job
+    job: tuple[float, str, str, str, int, int, str, str],
+) -> tuple[float, str, float, float, float, float, float, str]:
+    value, mode, scene, target, seed, placement, variant, method = job
     cfg = episode_config(variant)
     cfg = replace(cfg, agent=replace(cfg.agent, prior_uniform_share=value))
-    r = run_episode(scene, target, "ids-unknown", seed, placement, config=cfg, relations=mode)
-    return value, mode, float(r["success"]), float(r["views"]), _spl(r)
+    r = run_episode(scene, target, method, seed, placement, config=cfg, relations=mode)
+    return (value, mode, float(r["success"]), float(r["views"]), _spl(r),
+            float(r["search_time_s"]), _te(r), scene)
 
 
 def _placement(scene: str, target: str, k: int) -> int:
@@ -98,7 +105,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--modes", nargs="+", default=None)
     parser.add_argument("--scene", nargs="+", default=None)
     parser.add_argument("--trials", type=int, default=5)
-    parser.add_argument("--targets", nargs="+", default=list(TARGETS), help="(uniform-share)")
+    parser.add_argument("--targets", nargs="+", default=None,
+                        help="(uniform-share; default: cup, laptop, coffee machine, or with "
+                        "--own-targets each home's own)")
+    parser.add_argument("--own-targets", action="store_true",
+                        help="(uniform-share) each home's own target classes (imported homes)")
+    parser.add_argument("--method", default="ids-unknown", help="(uniform-share)")
     parser.add_argument("--seed", type=int, default=0, help="sweep seed of the trials (uniform-share; 0: the benchmark's)")
     parser.add_argument("--variant", default="default", help="episode variant (uniform-share), e.g. start-random")
     parser.add_argument("--jobs", type=int, default=2)
@@ -114,17 +126,37 @@ def main(argv: list[str] | None = None) -> int:
         values = args.values or [0.3, 0.6]
         modes = args.modes or ["misleading", "kb"]
         scenes = args.scene or [str(ROOT / f"maps/virtualhome/TestScene{k}.yaml") for k in (1, 2)]
-        jobs = [(v, m, s, t, episode_seed(args.seed, scene_label(s), t, k), _placement(s, t, k), args.variant)
-                for v in values for m in modes for s in scenes for t in args.targets for k in range(args.trials)]
+        def targets_of(scene: str) -> list[str]:
+            if args.own_targets:
+                return list(scene_target_classes(scene))
+            return list(args.targets or TARGETS)
+
+        jobs = [(v, m, s, t, episode_seed(args.seed, scene_label(s), t, k), _placement(s, t, k),
+                 args.variant, args.method)
+                for v in values for m in modes for s in scenes for t in targets_of(s)
+                for k in range(args.trials)]
         work = _share_episode
     with Pool(args.jobs) as pool:  # one episode per task; each worker patches only itself
         out = pool.map(work, jobs, chunksize=1)
-    print(f"{args.probe:>14} {'mode':<11} {'success':>8} {'views':>6} {'SPL':>6} {'n':>4}")
+    if args.probe == "look-time":
+        print(f"{args.probe:>14} {'mode':<11} {'success':>8} {'views':>6} {'SPL':>6} {'n':>4}")
+        for v in values:
+            for m in modes:
+                rows = np.array([o[2:5] for o in out if o[0] == v and o[1] == m])
+                print(f"{v:>14g} {m:<11} {rows[:, 0].mean():>8.2f} {rows[:, 1].mean():>6.2f} "
+                      f"{rows[:, 2].mean():>6.3f} {len(rows):>4}")
+        return 0
+    # means over homes of each home's mean (every home weighs the same), as the benchmark does
+    print(f"{args.probe:>14} {'mode':<11} {'success':>8} {'views':>6} {'SPL':>6} {'time s':>7} "
+          f"{'TE':>6} {'homes':>5} {'n':>4}")
     for v in values:
         for m in modes:
-            rows = np.array([o[2:] for o in out if o[0] == v and o[1] == m])
-            print(f"{v:>14g} {m:<11} {rows[:, 0].mean():>8.2f} {rows[:, 1].mean():>6.2f} "
-                  f"{rows[:, 2].mean():>6.3f} {len(rows):>4}")
+            mine = [o for o in out if o[0] == v and o[1] == m]
+            homes = sorted({o[7] for o in mine})
+            per_home = np.array([np.mean([o[2:7] for o in mine if o[7] == h], axis=0) for h in homes])
+            mean = per_home.mean(axis=0)
+            print(f"{v:>14g} {m:<11} {mean[0]:>8.3f} {mean[1]:>6.2f} {mean[2]:>6.3f} "
+                  f"{mean[3]:>7.1f} {mean[4]:>6.3f} {len(homes):>5} {len(mine):>4}")
     return 0
 
 
