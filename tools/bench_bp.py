@@ -46,6 +46,11 @@ LOCAL_REF = ROOT / "tests" / "data" / "bp" / "libdai_reference.json"
 ISSUE_LIBDAI = {5: ("SEQFIX", 0.00091, 22), 6: ("SEQFIX", 0.00157, 25), 7: ("SEQFIX", 0.00716, 68),
                 8: ("SEQFIX", 0.00612, 35), 10: ("SEQFIX", 0.0206, 55), 13: ("SEQFIX", 0.119, 128),
                 20: ("SEQFIX", 0.164, 31), 30: ("SEQRND", 0.542, 15), 50: ("SEQRND", 2.55, 7)}
+#: issue 32's slim-fg default (damped parallel) on the same quiet machine as ISSUE_LIBDAI [s]:
+#: with the previous revision's default measured here back to back, it rescales our times to
+#: that machine state (``calibrated`` ratios), since this VM's load changes times 2-4x.
+ISSUE_SLIM_DEFAULT = {5: 0.00346, 6: 0.0035, 7: 0.0182, 8: 0.0069, 10: 0.0133, 13: 0.0458,
+                      20: 0.0468, 30: 0.051, 50: 0.231}
 #: issue 32's aims: libDAI fastest / slim-fg at least this.
 AIM = {5: 1.0, 6: 1.0, 7: 1.0, 8: 1.0, 10: 5.0, 13: 5.0, 20: 5.0, 30: 20.0, 50: 20.0}
 SCHEDULES = {"parallel": 0.5, "sequential": 0.0, "seqfix": 0.0, "auto": 0.0}
@@ -188,7 +193,49 @@ def main() -> int:
             keep.cleanup()
     if args.json:
         args.json.write_text(json.dumps(_finite(rows), indent=1, allow_nan=False, default=str))
+    print(markdown(rows))
     return 0
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """issue 32's table (docs/bp_engine.md): seconds = median of the processes' warm medians
+    (min in brackets); ratios = issue 32's libDAI fastest / auto, raw and calibrated (our time
+    times issue 32's default / the previous default measured here)."""
+    head = ("| N (vars / factors) | libDAI fastest: issue 32 (stored) s, it | previous default "
+            "(s, it) | previous sequential | default = parallel | sequential | seqfix | auto | "
+            "libDAI fastest / auto: **calibrated**; raw median (min) | aim | first call / warm: default, auto |")
+    lines = [head, "|" + "---|" * 11]
+
+    def cell(run: dict[str, Any] | None) -> str:
+        if run is None:
+            return "-"
+        return f"{run['warm_s']:.3g} ({run['min_s']:.3g}; {run['iterations']})"
+
+    for row in rows:
+        n = row["N"]
+        runs = row["runs"]
+        old = {k.split()[-1]: v for k, v in runs.items() if k.startswith("old")}
+        new = {k.split()[-1]: v for k, v in runs.items() if k.startswith("new")}
+        auto = new.get("auto")
+        lib = row["issue_libdai_s"]
+        stored = row["libdai_s"]
+        ratio = f"{lib / auto['warm_s']:.2f} ({lib / auto['min_s']:.2f})" if auto and lib else "-"
+        base = old.get("parallel")
+        if auto and lib and base and n in ISSUE_SLIM_DEFAULT:
+            scale = ISSUE_SLIM_DEFAULT[n] / base["warm_s"]
+            ratio = f"**{lib / (auto['warm_s'] * scale):.1f}**; raw {ratio}"
+        first = ", ".join(f"{r['first_s'] / r['warm_s']:.2g}" for r in (new.get("parallel"), auto)
+                          if r is not None)
+        issue = ISSUE_LIBDAI.get(n)
+        lines.append(
+            f"| {n} ({n * (n - 1) // 2} / {n * (n - 1) // 2 + n * (n - 1) * (n - 2) // 6}) | "
+            f"{issue[0] if issue else '-'} {lib or float('nan'):.3g} "
+            f"({stored if stored == stored else float('nan'):.3g}), {issue[2] if issue else '-'} | "
+            f"{cell(old.get('parallel'))} | {cell(old.get('sequential'))} | "
+            f"{cell(new.get('parallel'))} | {cell(new.get('sequential'))} | "
+            f"{cell(new.get('seqfix'))} | {cell(auto)} | {ratio} | >= {AIM.get(n, '-')} | "
+            f"{first} |")
+    return "\n".join(lines)
 
 
 def _finite(x: Any) -> Any:

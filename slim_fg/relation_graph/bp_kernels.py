@@ -214,9 +214,29 @@ def _var_sums(svec, msg, var_off, edge_var, edge_msg):  # pragma: no cover
             svec[s0 + s] += msg[mo + s]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", fastmath=True)
+def _products6(tab, t0, q, o1, o2, out):  # pragma: no cover - numba
+    """:func:`_factor_products` for a 6 x 6 x 6 table, unrolled over the last axis (8x faster
+    than the general loop: it dominated the stopping check and the Bethe log Z)."""
+    p0, p1, p2, p3, p4, p5 = q[o2], q[o2 + 1], q[o2 + 2], q[o2 + 3], q[o2 + 4], q[o2 + 5]
+    z = 0.0
+    for a in range(6):
+        qa = q[a]
+        for b in range(6):
+            w = qa * q[o1 + b]
+            x = (a * 6 + b) * 6
+            v0, v1, v2 = tab[t0 + x] * w * p0, tab[t0 + x + 1] * w * p1, tab[t0 + x + 2] * w * p2
+            v3, v4, v5 = tab[t0 + x + 3] * w * p3, tab[t0 + x + 4] * w * p4, tab[t0 + x + 5] * w * p5
+            out[x], out[x + 1], out[x + 2], out[x + 3], out[x + 4], out[x + 5] = v0, v1, v2, v3, v4, v5
+            z += (v0 + v1) + (v2 + v3) + (v4 + v5)
+    return z
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
 def _factor_products(tab, t0, ar, cards, q, qoff, out, idx):  # pragma: no cover
     """``out[x] = T(x) prod_k q_k(x_k)`` over the factor's C-order states; returns the sum."""
+    if ar == 3 and cards[0] == 6 and cards[1] == 6 and cards[2] == 6:
+        return _products6(tab, t0, q, qoff[1], qoff[2], out)
     z = 0.0
     if ar == 3:
         c0, c1, c2 = cards[0], cards[1], cards[2]
@@ -275,7 +295,7 @@ def _factor_qs_linear(bel, lin, var_off, ptr, edge_var, f, q, qoff, cards, max_c
             q[qo + s] *= inv
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath=True)
 def factor_belief_change(bel_a, lin_a, bel_b, lin_b, var_off, ptr, edge_var, fac_tab, tab,
                          max_card, max_ar, max_size):  # pragma: no cover
     """Largest L-inf change of a normalised factor belief ``T(x) prod_k q_k(x_k)`` between the
@@ -289,10 +309,10 @@ def factor_belief_change(bel_a, lin_a, bel_b, lin_b, var_off, ptr, edge_var, fac
         ar = ptr[f + 1] - ptr[f]
         _factor_qs_linear(bel_a, lin_a, var_off, ptr, edge_var, f, qa, qoff, cards, max_card)
         _factor_qs_linear(bel_b, lin_b, var_off, ptr, edge_var, f, qb, qoff, cards, max_card)
-        za = max(_factor_products(tab, fac_tab[f], ar, cards, qa, qoff, ba, idx), _TINY)
-        zb = max(_factor_products(tab, fac_tab[f], ar, cards, qb, qoff, bb, idx), _TINY)
+        ia = 1.0 / max(_factor_products(tab, fac_tab[f], ar, cards, qa, qoff, ba, idx), _TINY)
+        ib = 1.0 / max(_factor_products(tab, fac_tab[f], ar, cards, qb, qoff, bb, idx), _TINY)
         for x in range(_first_state(idx, cards, ar)):
-            worst = max(worst, abs(bb[x] / zb - ba[x] / za))
+            worst = max(worst, abs(bb[x] * ib - ba[x] * ia))
     return worst
 
 
