@@ -203,7 +203,7 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     times issue 32's default / the previous default measured here)."""
     head = ("| N (vars / factors) | libDAI fastest: issue 32 (stored) s, it | previous default "
             "(s, it) | previous sequential | default = parallel | sequential | seqfix | auto | "
-            "libDAI fastest / auto: **calibrated**; raw median (min) | aim | first call / warm: default, auto |")
+            "libDAI fastest / auto: **calibrated** median (min); raw median (min) | aim | first call / warm: default, auto |")
     lines = [head, "|" + "---|" * 11]
 
     def cell(run: dict[str, Any] | None) -> str:
@@ -222,8 +222,9 @@ def markdown(rows: list[dict[str, Any]]) -> str:
         ratio = f"{lib / auto['warm_s']:.2f} ({lib / auto['min_s']:.2f})" if auto and lib else "-"
         base = old.get("parallel")
         if auto and lib and base and n in ISSUE_SLIM_DEFAULT:
-            scale = ISSUE_SLIM_DEFAULT[n] / base["warm_s"]
-            ratio = f"**{lib / (auto['warm_s'] * scale):.1f}**; raw {ratio}"
+            cal = lib / ISSUE_SLIM_DEFAULT[n]
+            ratio = (f"**{cal * base['warm_s'] / auto['warm_s']:.1f}** "
+                     f"({cal * base['min_s'] / auto['min_s']:.1f}); raw {ratio}")
         first = ", ".join(f"{r['first_s'] / r['warm_s']:.2g}" for r in (new.get("parallel"), auto)
                           if r is not None)
         issue = ISSUE_LIBDAI.get(n)
