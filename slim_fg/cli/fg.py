@@ -27,13 +27,13 @@ BP[updates=PARALL,damping=0.5,tol=1e-9]: same start (uniform messages), geometri
 stopping rule (largest change of any variable or factor belief <= tol), so it reaches libDAI's
 fixed point (within 1e-6 on the SLiM benchmark graphs). --schedule sequential (Gauss-Seidel
 sweeps over colour classes of factors, undamped by default, compiled) converges in fewer sweeps
-and is 1.5-20x faster, but may reach another BP fixed point on loopy graphs; --schedule seqfix
-sweeps the factors in file order: libDAI's BP[updates=SEQFIX], same fixed point. --schedule auto
-runs sequential and falls back to damped parallel if it does not converge; the output says which
-ran ("schedule_used"). --method exact runs a junction tree (greedy
-min-fill / min-weight elimination order): limited by the largest clique table, at most 1e8
-entries (libDAI's 37-variable ALARM network: 144; the 5-entity SLiM graph: 1.7e6); larger graphs
-are refused at once: use BP.
+and runs 2-10x faster once loaded (numba's start-up costs ~1 s per process), but may reach another
+BP fixed point on loopy graphs; --schedule seqfix sweeps the factors in file order: libDAI's
+BP[updates=SEQFIX], same fixed point. --schedule auto runs sequential and falls back to damped
+parallel if it does not converge; the output says which ran ("schedule_used"). --method exact
+runs a junction tree (greedy min-fill / min-weight elimination order): limited by the largest
+clique table, at most 1e8 entries (libDAI's 37-variable ALARM network: 144; the 5-entity SLiM
+graph: 1.7e6); larger graphs are refused at once: use BP.
 
 Factors that contradict each other (no joint state has positive weight) are an error naming
 them, for both methods, rather than made-up marginals."""
