@@ -139,3 +139,23 @@ def test_cli_auto_says_what_it_picked(tmp_path: Path, capsys: pytest.CaptureFixt
     res = json.loads(out.read_text())
     assert res["schedule"] == "auto" and res["schedule_used"] == "auto: sequential"
     assert res["damping"] == 0.0 and res["iterations"] == 39
+
+
+@pytest.mark.parametrize("schedule", ["parallel", "sequential", "seqfix", "auto"])
+def test_degenerate_graphs_every_schedule(schedule: str) -> None:
+    """No factors, unary factors only, a variable in no factor, a 1-state variable."""
+    cfg = BPConfig(schedule=schedule, damping=0.5 if schedule == "parallel" else 0.0)  # type: ignore[arg-type]
+    empty = run_loopy_bp(CompiledFactorGraph.from_arrays(["a"], [2], [], []), cfg)
+    np.testing.assert_allclose(empty.marginals[0], [0.5, 0.5])
+    assert empty.log_z == pytest.approx(np.log(2))
+    g = CompiledFactorGraph.from_arrays(
+        ["a", "b", "c", "d"], [2, 3, 3, 1], [[0], [1], [1], [3, 1]],
+        [np.array([1.0, 3.0]), np.ones(3), np.array([1.0, 0, 1]), np.array([[1.0, 2.0, 3.0]])])
+    res = run_loopy_bp(g, cfg)
+    assert res.converged
+    np.testing.assert_allclose(res.marginals[0], [0.25, 0.75], atol=1e-9)
+    np.testing.assert_allclose(res.marginals[1], [0.25, 0.0, 0.75], atol=1e-9)
+    np.testing.assert_allclose(res.marginals[2], [1 / 3] * 3, atol=1e-12)  # in no factor
+    np.testing.assert_allclose(res.marginals[3], [1.0])
+    # a tree: Bethe log Z is exact: 4 (a) * 4 (b with d) * 3 (c, free)
+    assert res.log_z == pytest.approx(np.log(4 * 4 * 3), abs=1e-9)

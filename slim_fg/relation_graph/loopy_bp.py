@@ -274,7 +274,7 @@ def _run(graph: CompiledFactorGraph, config: BPConfig, log_z: bool = True) -> BP
     else:
         eng = _Engine(graph, config, classes=schedule == "sequential")
         n_colours = max(1, len(eng.classes))
-        fast = eng.uniform_card and schedule == "parallel" and not (
+        fast = eng.uniform_card and graph.n_edges and schedule == "parallel" and not (
             config.log_domain and any(b.const_log is None and not b.shared for b in eng.full_blocks)
         )
         with _blas_threads(config.blas_threads, graph):
