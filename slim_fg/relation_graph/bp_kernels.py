@@ -29,6 +29,10 @@ from numba import njit
 #: module must not import the engine, which imports it).
 LOG_FLOOR = -1000.0
 _TINY = 1e-300
+#: In the stopping check and the Bethe log Z, LLVM may reassociate sums and fuse multiply-adds
+#: (no "no-NaN / no-inf" assumptions; results move by ~1e-16). The sweeps keep exact IEEE order:
+#: the same flags there were 1.5x faster on an isolated contraction but no faster in a sweep.
+_FAST = {"reassoc", "contract"}
 
 
 @njit(cache=True, error_model="numpy")
@@ -214,7 +218,7 @@ def _var_sums(svec, msg, var_off, edge_var, edge_msg):  # pragma: no cover
             svec[s0 + s] += msg[mo + s]
 
 
-@njit(cache=True, inline="always", fastmath=True)
+@njit(cache=True, inline="always", fastmath=_FAST)
 def _products6(tab, t0, q, o1, o2, out):  # pragma: no cover - numba
     """:func:`_factor_products` for a 6 x 6 x 6 table, unrolled over the last axis (8x faster
     than the general loop: it dominated the stopping check and the Bethe log Z)."""
@@ -232,7 +236,7 @@ def _products6(tab, t0, q, o1, o2, out):  # pragma: no cover - numba
     return z
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def _factor_products(tab, t0, ar, cards, q, qoff, out, idx):  # pragma: no cover
     """``out[x] = T(x) prod_k q_k(x_k)`` over the factor's C-order states; returns the sum."""
     if ar == 3 and cards[0] == 6 and cards[1] == 6 and cards[2] == 6:
@@ -295,7 +299,7 @@ def _factor_qs_linear(bel, lin, var_off, ptr, edge_var, f, q, qoff, cards, max_c
             q[qo + s] *= inv
 
 
-@njit(cache=True, error_model="numpy", fastmath=True)
+@njit(cache=True, error_model="numpy", fastmath=_FAST)
 def factor_belief_change(bel_a, lin_a, bel_b, lin_b, var_off, ptr, edge_var, fac_tab, tab,
                          max_card, max_ar, max_size):  # pragma: no cover
     """Largest L-inf change of a normalised factor belief ``T(x) prod_k q_k(x_k)`` between the
