@@ -206,7 +206,7 @@ def test_home_model_instances_and_sizes():
     # the home's tables have mean area 5/3: each weighs its area / (5/3); the desk is alone
     raw = np.array([0.6 * 0.6, 0.6 * 1.8, 0.4 * 0.8, 0.4 * 0.2 * 0.6])
     np.testing.assert_allclose(sized, raw / raw.sum())
-    hot = home_placement(model, "cup", TOY, HomeModelConfig(temperature=2.0))
+    hot = home_placement(model, "cup", TOY, HomeModelConfig(instance_exponent=1.0, temperature=2.0))
     np.testing.assert_allclose(hot, np.sqrt(per_instance) / np.sqrt(per_instance).sum())
     rooms = room_scores(per_instance, TOY, ("kitchen", "bedroom"))
     assert rooms["kitchen"] + rooms["bedroom"] == pytest.approx(1.0)
@@ -265,10 +265,10 @@ def test_explain_covers_the_counted_homes_and_the_home_model():
     rooms, supports = ["kitchen", "bedroom"], ["desk", "counter"]
     text = explain_support(kb, "cup", "desk", rooms, supports=supports)
     model = PlacementModel(kb)
-    assert text.sources["homes"]["weight"] == 0 and text.sources["homes"]["model_weight"] == 1
+    assert text.sources["homes"]["weight"] == 0 and text.sources["homes"]["model_weight"] == 4
     table = kb.room_support_table("cup", source="homes")
     r, s = table.rooms.index("bedroom"), table.supports.index("desk")
-    assert text.counted["bedroom"]["homes"] == table.plausible[r, s]
+    assert text.counted["bedroom"]["homes"] == 4 * table.plausible[r, s]  # weighted: homes weigh 4
     cells = [(c, room) for c in ("desk", "counter") for room in rooms]
     home = HomeSupports(tuple(f"{c}@{room}" for c, room in cells), tuple(c for c, _ in cells),
                         tuple(room for _, room in cells), tuple(room for _, room in cells), np.ones(4),
@@ -276,7 +276,7 @@ def test_explain_covers_the_counted_homes_and_the_home_model():
     p = home_placement(model, "cup", home, DEFAULT_HOME_CONFIG)
     assert text.home == pytest.approx({"kitchen": p[0], "bedroom": p[1]})
     lines = "\n".join(text.lines())
-    assert "homes       weight 0 (placement model 1)" in lines and "counted in bedrooms: homes" in lines
+    assert "homes       weight 0 (placement model 4)" in lines and "counted in bedrooms (x weight): homes" in lines
     assert "its receptacle counts come from the same iTHOR rooms" in lines and lines.count("\n5. In one home") == 1
 
 

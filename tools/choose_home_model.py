@@ -1,15 +1,16 @@
 """Choose the home-conditioned placement model's constants on the ProcTHOR probe homes, held out.
 
 Usage: ``python tools/choose_home_model.py [../shared/homes/procthor/probe.jsonl.gz | DIR/*.yaml]``
-(about two minutes of CPU).
+(about 3 minutes of CPU; the docs' table: ``/tmp/procthor/probe/*.yaml`` as ``slim-fg scene
+import --format procthor --all`` writes them).
 
 The 120 probe homes are split in two halves (alternately, in file order). For each half, a KB is
 built from every bundled corpus except the bundled homes counts, plus the placement counts of the
 *other* half (source ``homes``), and the half is scored with
-:func:`slim_fg.benchmark.kb_homes.evaluate_home_set`; both directions are pooled. Grid: the
+:func:`slim_fg.benchmark.kb_homes.home_rows`; both directions are pooled. Grid: the
 weights of AI2-THOR's, BEHAVIOR-1K's and the homes' counts (one weight per source for its
-pairwise and its per-room counts), the per-room pseudocount k, the instance exponent kappa, the
-size exponent gamma; then the temperature T on the best setting. Criterion: the pooled held-out
+pairwise and its per-room counts), the per-room pseudocount k, the instance exponent kappa and
+the temperature T, jointly (gamma fixed, see GAMMAS). Criterion: the pooled held-out
 mean log p of every scored placement (all classes), the best first. The dev homes are never read.
 """
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -33,6 +35,10 @@ from slim_fg.relation_graph.home_placement import HomeModelConfig  # noqa: E402
 from slim_fg.relation_graph.placement_model import PlacementModel, PlacementModelConfig  # noqa: E402
 
 TARGETS = ("cup", "laptop", "coffee machine")
+#: The home model's grid, searched jointly with the weights (gamma 0.5 was worse than 0 at every
+#: setting of the first two runs, at T 1.1: fixed at 0 to keep the run near 3 CPU-minutes).
+GAMMAS = (0.0,)
+TEMPERATURES = (1.0, 1.2, 1.4, 1.6)
 
 
 def _config(w_ithor: float, w_bddl: float, w_homes: float, k: float) -> PlacementModelConfig:
@@ -47,7 +53,7 @@ def _summary(rows: list[HomeRow]) -> str:
     s = score_rows(rows)
     t = score_rows([r for r in rows if r.object_class in TARGETS])
     v, tv = s.values, t.values
-    return (f"all: log p {v['mean_log_p']:.3f} top-3 {v['support_top3']:.3f} MRR {v['mrr']:.3f} "
+    return (f"all: log p {v['mean_log_p']:.4f} top-3 {v['support_top3']:.3f} MRR {v['mrr']:.3f} "
             f"room {v['room_top1']:.3f} ECE {s.ece:.4f} | targets: log p {tv['mean_log_p']:.3f} "
             f"top-3 {tv['support_top3']:.3f} room {tv['room_top1']:.3f} ECE {t.ece:.4f} top-ECE {t.ece_top:.3f}")
 
@@ -56,7 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("probe", nargs="*", default=[str(ROOT.parent / "shared/homes/procthor/probe.jsonl.gz")])
     args = parser.parse_args(argv)
-    homes = list(load_homes(args.probe))
+    # in file order: scene files by the number in their name (probe-2 before probe-10), as the
+    # houses stand in the .jsonl.gz, so either input gives the same halves
+    paths = sorted(args.probe, key=lambda p: [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", Path(p).name)])
+    homes = list(load_homes(paths))
     halves = [homes[0::2], homes[1::2]]
     corpora = [p for p in bundled_corpora() if p.parent.name != "homes"]
     kbs = []
@@ -69,21 +78,15 @@ def main(argv: list[str] | None = None) -> int:
     grid = itertools.product((0.0, 1.0), (0.0, 1.0), (0.0, 1.0, 4.0), (3.0, 10.0, 30.0))
     for w_i, w_b, w_h, k in grid:
         models = [PlacementModel(kb, _config(w_i, w_b, w_h, k)) for kb in kbs]
-        for kappa, gamma in itertools.product((0.0, 1.0), (0.0, 0.5)):
-            home = HomeModelConfig(instance_exponent=kappa, size_exponent=gamma)
+        for kappa, gamma, temperature in itertools.product((0.0, 1.0), GAMMAS, TEMPERATURES):
+            home = HomeModelConfig(instance_exponent=kappa, size_exponent=gamma, temperature=temperature)
             rows = [r for h in range(2) for scene in halves[h] for r in home_rows(scene, models[h], home)]
             crit = score_rows(rows).values["mean_log_p"]
-            results.append((crit, (w_i, w_b, w_h, k, kappa, gamma), rows))
-            print(f"ithor {w_i:g} bddl {w_b:g} homes {w_h:g} k {k:g} kappa {kappa:g} gamma {gamma:g}: "
-                  f"{_summary(rows)}", flush=True)
+            results.append((crit, (w_i, w_b, w_h, k, kappa, gamma, temperature)))
+            print(f"ithor {w_i:g} bddl {w_b:g} homes {w_h:g} k {k:g} kappa {kappa:g} gamma {gamma:g} "
+                  f"T {temperature:g}: {_summary(rows)}", flush=True)
     results.sort(key=lambda x: -x[0])
-    best = results[0][1]
-    print("best:", best)
-    models = [PlacementModel(kb, _config(*best[:4])) for kb in kbs]
-    for temperature in (0.8, 0.9, 1.0, 1.1, 1.25, 1.5):
-        home = HomeModelConfig(instance_exponent=best[4], size_exponent=best[5], temperature=temperature)
-        rows = [r for h in range(2) for scene in halves[h] for r in home_rows(scene, models[h], home)]
-        print(f"T {temperature:g}: {_summary(rows)}", flush=True)
+    print("best:", results[0][1], f"{results[0][0]:.4f}")
     return 0
 
 

@@ -101,7 +101,7 @@ class Explanation:
             counted = self.counted.get(room, {})
             if counted.get("_all", 0.0) > 0:
                 parts = ", ".join(f"{src} {n:g}" for src, n in counted.items() if src != "_all")
-                out.append(f"   {'':<12}   counted in {room}s: {parts or 'none'} on {s} of {counted['_all']:g} "
+                out.append(f"   {'':<12}   counted in {room}s (x weight): {parts or 'none'} on {s} of {counted['_all']:g} "
                            f"placements of {t}; P = (counted + {self.pseudocount:g} x pairwise) / "
                            f"({counted['_all']:g} + {self.pseudocount:g})")
         out.append(f"4. Marginal the search uses: sum over rooms = {self.marginal:.3f}")

@@ -51,9 +51,9 @@ class HomeModelConfig:
     temperature : T > 0.
     """
 
-    instance_exponent: float = 1.0
+    instance_exponent: float = 0.0
     size_exponent: float = 0.0
-    temperature: float = 1.1
+    temperature: float = 1.4
 
     def __post_init__(self) -> None:
         if not 0.0 <= float(self.instance_exponent) <= 1.0:
@@ -64,7 +64,7 @@ class HomeModelConfig:
             raise ValueError(f"HomeModelConfig.temperature must be > 0, got {self.temperature}")
 
 
-#: The bundled constants: kappa 1, gamma 0, T 1.1, chosen on the ProcTHOR probe homes held out by
+#: The bundled constants: kappa 0, gamma 0, T 1.4, chosen on the ProcTHOR probe homes held out by
 #: halves (tools/choose_home_model.py; docs/knowledge_base.md), never on the dev homes.
 DEFAULT_HOME_CONFIG = HomeModelConfig()
 

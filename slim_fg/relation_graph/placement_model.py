@@ -70,7 +70,7 @@ class PlacementModelConfig:
     """
 
     source_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"bddl": 0.0, "captions": 1.0, "homes": 1.0, "housekeep": 0.0, "ithor": 1.0,
+        default_factory=lambda: {"bddl": 0.0, "captions": 1.0, "homes": 4.0, "housekeep": 0.0, "ithor": 1.0,
                                  "procthor": 1.0}
     )
     support_pseudocount: float = 100.0
@@ -78,7 +78,7 @@ class PlacementModelConfig:
     housekeep_weight: float = 0.0
     room_direct_weight: float = 1.0
     conditional_weights: Mapping[str, float] = field(
-        default_factory=lambda: {"bddl": 0.0, "homes": 1.0, "ithor": 1.0}
+        default_factory=lambda: {"bddl": 0.0, "homes": 4.0, "ithor": 1.0}
     )
     conditional_pseudocount: float = 10.0
 
