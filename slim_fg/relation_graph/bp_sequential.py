@@ -20,7 +20,12 @@ colouring is a numba loop), and :func:`run_plan` runs the kernel of
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import tempfile
+from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -33,11 +38,43 @@ __all__ = ["Order", "SweepPlan", "message_bases", "plan_log_z", "run_plan", "swe
 Order = Literal["colour", "file"]
 
 
+@functools.lru_cache(maxsize=1)
 def _kernels() -> Any:
-    """The numba kernel module, imported on first use (numba's import costs ~0.2 s)."""
-    from slim_fg.relation_graph import bp_kernels
+    """The numba kernel module, imported on first use (numba's import costs ~0.2 s), with every
+    kernel compiled or loaded from numba's on-disk cache once, under a file lock: processes that
+    start together (pytest-xdist workers) would otherwise compile and write the same cache files
+    at once, which numba does not guard (numba issue 4807)."""
+    with _cache_lock():
+        from slim_fg.relation_graph import bp_kernels
 
-    return bp_kernels
+        kernels: Any = bp_kernels
+        tiny = CompiledFactorGraph.from_arrays(("a", "b"), [2, 2], [[0], [0, 1]],
+                                               [np.ones(2), np.ones((2, 2))])
+        plan = sweep_plan(tiny, "file")  # no kernel call for file order
+        kernels.greedy_colours(plan.ptr, plan.edge_var, np.arange(2), 2, 1)
+        _, _, _, _, msg = _run(kernels, plan, 0.0, 1e-9, 2)
+        kernels.bethe_log_z(msg, *plan.kernel_args(), plan.tab_log_scale, *plan.scratch())
+    return kernels
+
+
+def _cache_lock() -> contextlib.AbstractContextManager[object]:
+    """An exclusive lock on a file in the temp folder (POSIX; elsewhere no lock)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        return contextlib.nullcontext()
+
+    @contextlib.contextmanager
+    def locked() -> Iterator[None]:
+        path = Path(tempfile.gettempdir()) / "slim_fg_bp_kernels.lock"
+        with open(path, "a") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+    return locked()
 
 
 def message_bases(graph: CompiledFactorGraph) -> tuple[list[list[int]], int]:
@@ -164,10 +201,17 @@ def run_plan(
     Returns flat beliefs ``(n_states,)``, iterations, last change, per-sweep changes and the flat
     log-messages ``(n_msg,)``.
     """
+    return _run(_kernels(), plan, damping, tol, max_iter)
+
+
+def _run(
+    kernels: Any, plan: SweepPlan, damping: float, tol: float, max_iter: int
+) -> tuple[NDArray[np.float64], int, float, list[float], NDArray[np.float64]]:
     msg = np.zeros(plan.n_msg)
     history = np.zeros(max_iter)
-    it, change, beliefs = _kernels().run_sweeps(*plan.kernel_args(), plan.constant, *plan.scratch(), msg,
-                                     float(damping), float(tol), int(max_iter), history)
+    it, change, beliefs = kernels.run_sweeps(*plan.kernel_args(), plan.constant, *plan.scratch(),
+                                             msg, float(damping), float(tol), int(max_iter),
+                                             history)
     return beliefs, int(it), float(change), history[:it].tolist(), msg
 
 
