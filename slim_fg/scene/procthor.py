@@ -502,8 +502,9 @@ def import_procthor(
             position = box.center - np.array([0.0, 0.0, box.size[2] / 2])
             small.append(SmallObject(cls, position, parent_id))
             continue
-        if parent_id is not None and support is None:
-            skipped["not resting on its parent"] += 1
+        if parent_id is not None and support is None:  # above its parent's top: a record only
+            skipped["kept as a small object: not resting on its parent's box"] += 1
+            small.append(SmallObject(cls, box.center - np.array([0.0, 0.0, box.size[2] / 2]), parent_id))
             continue
         if cls in instances:
             obj = SceneObject(

@@ -164,7 +164,10 @@ def summary_lines(outcomes: Iterable[HouseOutcome], out_dir: str | Path) -> list
     for o in ok:
         objects.update(o.skipped_objects)
     unmapped = sum(v for k, v in objects.items() if k.startswith(("unmapped", "not floor")))
-    other = {k: v for k, v in objects.items() if not k.startswith(("unmapped", "not floor"))}
+    kept = {k: v for k, v in objects.items() if k.startswith("kept")}
+    other = {
+        k: v for k, v in objects.items() if not k.startswith(("unmapped", "not floor", "kept"))
+    }
     head = (
         f"imported {len(ok)} of {len(done)} houses into {out_dir}: "
         f"{sum(o.n_targets for o in ok)} target instances, "
@@ -173,6 +176,7 @@ def summary_lines(outcomes: Iterable[HouseOutcome], out_dir: str | Path) -> list
         f"(kept as small objects), {sum(len(o.unreachable_rooms) for o in ok)} rooms the robot "
         f"cannot reach; objects left out: {unmapped} of types with no class of ours"
         + "".join(f", {v} {k}" for k, v in sorted(other.items()))
+        + "".join(f"; {v} {k}" for k, v in sorted(kept.items()))
         + f"; skipped {len(done) - len(ok)} houses"
     )
     return [head] + [f"skipped house {o.index} (line {o.line}): {o.error}" for o in done if o.error]
