@@ -60,16 +60,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args(argv)
     rows = []
-    print(f"{'home':<14} {'rooms':>5} {'landm':>5} {'obst':>5} {'load s':>7} {'marg s':>7} "
-          f"{'1st step s':>10} {'step ms':>8} {'views':>5}")
+    print(f"{'home':<14} {'rooms':>5} {'landm':>5} {'obst':>5} {'import s':>8} {'load s':>7} "
+          f"{'marg s':>7} {'1st step s':>10} {'to 1st view s':>13} {'step ms':>8} {'views':>5}")
     for scene in args.scenes:
         r = measure(scene, args.target, args.seed)
-        later = r["steps_s"][1:] or r["steps_s"]
+        later = r["steps_s"][1:]  # the first step pays the lazy imports: reported on its own
         step = statistics.median(later) * 1000 if later else float("nan")
         first = r["steps_s"][0] if r["steps_s"] else float("nan")
         rows.append((r["landmarks"], step))
+        total = r["imports_s"] + r["load_s"] + r["marginals_s"] + first
         print(f"{Path(scene).stem:<14} {r['rooms']:>5} {r['landmarks']:>5} {r['obstacles']:>5} "
-              f"{r['load_s']:>7.2f} {r['marginals_s']:>7.2f} {first:>10.2f} {step:>8.0f} {r['views']:>5}")
+              f"{r['imports_s']:>8.2f} {r['load_s']:>7.2f} {r['marginals_s']:>7.2f} {first:>10.2f} "
+              f"{total:>13.2f} {step:>8.0f} {r['views']:>5}")
     data = np.array([row for row in rows if np.isfinite(row[1])])
     if len(data) >= 2:
         slope, intercept = np.polyfit(data[:, 0], data[:, 1], 1)
