@@ -125,9 +125,8 @@ def run(args: argparse.Namespace) -> int:
     from slim_fg.benchmark.plan import scene_placements, scene_target_classes
     from slim_fg.benchmark.store import CONFIG_FILE, EPISODES_FILE
     from slim_fg.paths import default_scene_path
-    from slim_fg.search.variants import parse_variant, with_relations
-
     from slim_fg.scene.catalog import resolve_scene
+    from slim_fg.search.variants import parse_variant, with_relations
 
     # a path stays as given (sweep folders store it); a name becomes its bundled file
     scenes = tuple(str(resolve_scene(s)) for s in args.scenes) if args.scenes else (
