@@ -206,8 +206,8 @@ def test_small_targets_prior_lies_on_furniture_tops_in_top_share() -> None:
 
 def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
     """The paper graph's laptop has a room only when clamped (plain BP, apartment: none; the KB:
-    bedroom 0.58, living room 0.58); the placement model's rooms sum to 1 and do not depend on
-    the other classes of the scene."""
+    bedroom 0.58, living room 0.58); the placement model's rooms sum to 1 (bedroom 0.63, living
+    room 0.36 with the counted homes) and do not depend on the other classes of the scene."""
     from slim_fg.paths import default_scene_path
     from slim_fg.relation_graph.relations import Relation
     from slim_fg.search.episode import instance_marginals, resolve_target
@@ -219,7 +219,8 @@ def test_search_marginals_clamp_the_target_room_unless_bp_plain() -> None:
     placement = instance_marginals(scene, laptop)
     assert placement.placement is not None and placement.placement.origin == "placement-model"
     rooms_p = [placement.classes.belief("laptop", r)[Relation.IN] for r in ("bedroom", "living room", "kitchen", "bathroom")]
-    assert abs(sum(rooms_p) - 1.0) < 1e-9 and rooms_p[0] > 0.4 and rooms_p[1] > 0.4
+    # the counted homes (issue 30) put laptops in bedrooms first: 0.63 / 0.36 (release 0.2: 0.5 / 0.5)
+    assert abs(sum(rooms_p) - 1.0) < 1e-9 and rooms_p[0] > 0.55 and rooms_p[1] > 0.3
     rooms = ("bedroom", "living room", "kitchen", "bathroom")
     assert sum(plain.belief("laptop", r)[Relation.IN] for r in rooms) < 1e-3  # in no room
     bedroom = clamped.belief("laptop", "bedroom")[Relation.IN]
