@@ -372,6 +372,7 @@ def _eval(args: argparse.Namespace) -> int:
     from slim_fg.errors import SceneError
     from slim_fg.io_utils import atomic_write, check_output_path, finite_or_null
     from slim_fg.knowledge_base import load_knowledge_base
+    from slim_fg.scene.catalog import resolve_scene
     from slim_fg.scene.scene_file import load_scene
 
     if args.json is not None:
@@ -380,7 +381,7 @@ def _eval(args: argparse.Namespace) -> int:
     load_knowledge_base(kb_path)  # a bad KB fails here, with its own message
     if args.plot is not None or args.exclude_sources is not None or args.classes is not None:
         raise SceneError("--plot, --classes and --exclude-sources apply to --model home only")
-    scenes = [load_scene(p) for group in args.scene for p in group]
+    scenes = [load_scene(resolve_scene(p)) for group in args.scene for p in group]
     try:
         result = evaluate_kb(scenes, kb_path, jobs=args.jobs, relation_model=args.model)
     except ValueError as exc:
@@ -421,6 +422,7 @@ def _eval_homes(args: argparse.Namespace) -> int:
     from slim_fg.knowledge_base import load_knowledge_base
     from slim_fg.knowledge_base.sources import parse_sources
     from slim_fg.relation_graph.placement_model import DEFAULT_PLACEMENT_CONFIG, PlacementModel
+    from slim_fg.scene.catalog import resolve_scene
     from slim_fg.scene.scene_file import load_scene
 
     for option in ("json", "plot"):
@@ -437,7 +439,7 @@ def _eval_homes(args: argparse.Namespace) -> int:
         names = [f"{n} ({k + 1})" for k, n in enumerate(names)]
     results = []
     for name, group in zip(names, args.scene):
-        scenes = [load_scene(p) for p in group]
+        scenes = [load_scene(resolve_scene(p)) for p in group]
         homes = [s.name for s in scenes]
         if len(set(homes)) < len(homes):
             raise SceneError(f"--scene ({name}): scene names must be unique within a set")
