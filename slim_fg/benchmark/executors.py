@@ -48,6 +48,19 @@ logger = logging.getLogger(__name__)
 #: Seconds to wait for a Dask scheduler to answer before giving up.
 CONNECT_TIMEOUT_S = 3.0
 
+#: Dask settings of the local cluster's workers. An episode is pure Python and numpy in the
+#: worker's task thread; by default the worker's event loop takes the GIL from it every 20 ms
+#: (tick), samples its stack every 10 ms (statistical profiler) and polls the system and memory
+#: every 0.5 s / 0.1 s, which made the same episodes about 1.2-1.4x slower in a worker than in a
+#: plain process (1.1x with these; tools/bench_executors.py). A remote cluster's workers take
+#: the same settings from their environment (docs/benchmark.md, Sweeps on a cluster).
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "5s",
+}
+
 
 @dataclass(frozen=True)
 class EpisodeOutcome:
@@ -244,13 +257,14 @@ def run_dask(
     logging.getLogger("distributed").setLevel(quiet)
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(
-            n_workers=jobs,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # no fixed port: two sweeps at once do not collide
-            silence_logs=quiet,
-        )
+        with dask.config.set(LOCAL_CLUSTER_CONFIG):  # the nannies pass it to their workers
+            cluster = LocalCluster(
+                n_workers=jobs,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # no fixed port: two sweeps at once do not collide
+                silence_logs=quiet,
+            )
         client = Client(cluster)
     else:
         timeout = f"{CONNECT_TIMEOUT_S}s"
