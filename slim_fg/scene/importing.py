@@ -234,9 +234,9 @@ def open_unreachable_rooms(scene: Scene, source: str, max_openings: int = 10) ->
     return scene
 
 
-def pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, float]:
-    """A random free cell (seeded) inside a room, in the largest connected free region, with at
-    least :data:`START_CLEARANCE_M` clearance where it has such cells, facing +x: ``(x, y, yaw)``."""
+def largest_free_region(scene: Scene) -> tuple[Any, NDArray[np.bool_]]:
+    """The robot's free space (:func:`slim_fg.scene.validation.free_space`) and the mask of its
+    largest connected region inside the rooms (SceneError if there is no free cell)."""
     from scipy import ndimage
 
     from slim_fg.scene.validation import free_space
@@ -249,7 +249,13 @@ def pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, fl
     if n == 0:
         raise SceneError(f"{scene.source}: no free space for the robot")
     sizes = ndimage.sum(space.free & inside, labels, index=np.arange(1, n + 1))
-    largest = labels == (int(np.argmax(sizes)) + 1)
+    return space, np.asarray(labels == (int(np.argmax(sizes)) + 1))
+
+
+def pick_start(scene: Scene, rng: np.random.Generator) -> tuple[float, float, float]:
+    """A random free cell (seeded) inside a room, in the largest connected free region, with at
+    least :data:`START_CLEARANCE_M` clearance where it has such cells, facing +x: ``(x, y, yaw)``."""
+    space, largest = largest_free_region(scene)
     good = largest & (space.clearance >= START_CLEARANCE_M)
     if not good.any():
         good = largest & (space.clearance >= space.clearance[largest].max() - 1e-9)

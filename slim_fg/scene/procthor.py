@@ -69,6 +69,7 @@ from slim_fg.paths import knowledge_dir
 from slim_fg.scene.importing import (
     DroppedPlacement,
     PlacementTest,
+    largest_free_region,
     undetectable_reasons,
     unique_id,
     unreachable_rooms,
@@ -628,10 +629,6 @@ def _furniture(
 def _start_pose(scene: Scene, house: Mapping[str, Any]) -> tuple[tuple[float, float, float], str]:
     """The house's agent pose where the robot fits there, else the free cell nearest it in the
     largest free region (or, without an agent, nearest the largest room's centroid)."""
-    from scipy import ndimage
-
-    from slim_fg.scene.validation import free_space
-
     agent = (
         house.get("metadata", {}).get("agent") if isinstance(house.get("metadata"), dict) else None
     )
@@ -645,15 +642,7 @@ def _start_pose(scene: Scene, house: Mapping[str, Any]) -> tuple[tuple[float, fl
             )
         except (KeyError, TypeError, ValueError, SceneError):
             origin = None
-    space = free_space(scene)
-    inside = (scene.room_at(space.cell_centers(np.ones_like(space.free))) >= 0).reshape(
-        space.free.shape
-    )
-    labels, n = ndimage.label(space.free & inside)
-    if n == 0:
-        raise SceneError(f"{scene.source}: no free space for the robot")
-    sizes = ndimage.sum(space.free & inside, labels, index=np.arange(1, n + 1))
-    largest = labels == (int(np.argmax(sizes)) + 1)
+    space, largest = largest_free_region(scene)
     if origin is None:
         biggest = max(scene.rooms, key=lambda r: r.area_m2)
         origin, yaw = biggest.centroid, 0.0
