@@ -55,17 +55,17 @@ def test_furniture_boxes_are_the_assets_posed_and_children_stand_on_their_parent
     """Each child of the JSON stands inside its parent's rotated footprint, at or above its
     bottom and at most a settling gap above its top: the boxes' size, centre and yaw are right
     (a wrong rotation sign puts children of rotated parents outside)."""
-    from slim_fg.scene.procthor import SETTLE_GAP_M, _object_box
+    from slim_fg.scene.procthor import SETTLE_GAP_M, object_box
 
     assets = load_asset_database()
     n_children = n_rotated = 0
     for house in houses():
         for entry in house["objects"]:
-            parent = _object_box(entry, assets[entry["assetId"]])
+            parent = object_box(entry, assets[entry["assetId"]])
             assert parent is not None
             n_rotated += entry["rotation"]["y"] % 90 != 0
             for child in entry.get("children", []):
-                box = _object_box(child, assets[child["assetId"]])
+                box = object_box(child, assets[child["assetId"]])
                 assert box is not None
                 n_children += 1
                 over = parent.contains(np.array([[*box.center[:2], parent.center[2]]]), margin=0.01)
@@ -76,14 +76,14 @@ def test_furniture_boxes_are_the_assets_posed_and_children_stand_on_their_parent
 
 def test_a_rotated_box_matches_the_asset(imported):
     """A quarter turn swaps the footprint's sides; other angles keep them, turned (yaw = -rot.y)."""
-    from slim_fg.scene.procthor import Asset, _object_box
+    from slim_fg.scene.procthor import Asset, object_box
 
     asset = Asset("Sofa", (2.0, 0.8, 1.0))  # Unity x, y (up), z
     base = {"position": {"x": 1.0, "y": 0.4, "z": 2.0}}
-    quarter = _object_box({**base, "rotation": {"y": 90}}, asset)
+    quarter = object_box({**base, "rotation": {"y": 90}}, asset)
     assert quarter is not None and quarter.yaw == 0.0
     assert np.allclose(quarter.size, [1.0, 2.0, 0.8]) and np.allclose(quarter.center, [1.0, 2.0, 0.4])
-    turned = _object_box({**base, "rotation": {"y": 30}}, asset)
+    turned = object_box({**base, "rotation": {"y": 30}}, asset)
     assert turned is not None and turned.yaw == pytest.approx(-math.radians(30))
     assert np.allclose(turned.size, [2.0, 1.0, 0.8])
 

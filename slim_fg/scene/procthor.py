@@ -50,22 +50,16 @@ Bad input
 
 from __future__ import annotations
 
-import gzip
-import json
 import math
 from collections import Counter
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError
-from slim_fg.paths import knowledge_dir
 from slim_fg.scene.importing import (
     DroppedPlacement,
     PlacementTest,
@@ -85,11 +79,24 @@ from slim_fg.scene.model import (
     SensorConfig,
     SmallObject,
 )
+from slim_fg.scene.procthor_files import (  # noqa: F401  (the reading half, re-exported)
+    WALL_HEIGHT_M,
+    WALL_THICKNESS_M,
+    Asset,
+    bundled_asset_database_path,
+    class_tables,
+    cut_holes,
+    floor_point,
+    list_field,
+    load_asset_database,
+    object_box,
+    parse_house,
+    read_houses,
+    read_walls,
+)
 from slim_fg.vocabulary import Vocabulary, load_vocabulary
 
 DEFAULT_TARGETS = ("cup", "laptop", "coffee machine")
-WALL_THICKNESS_M = 0.1
-WALL_HEIGHT_M = 2.5
 #: The robot's radius written into imported houses [m]: ProcTHOR furnishes its houses for
 #: AI2-THOR's agent, and between their furniture boxes a 0.3 m disk (the paper's Fetch) is shut
 #: out of some room in 72 of the 150 shared houses; a 0.2 m disk in 55 (docs/world.md).
@@ -105,78 +112,6 @@ MIN_OBSTACLE_AREA_M2 = 0.04
 SETTLE_GAP_M = 0.1
 #: Classes whose asset box is cut down to where their children lie (:func:`_lowered`).
 LOWERED_CLASSES = ("bed", "sofa")
-#: Wall pieces shorter than this along the wall are left out (slivers beside a hole) [m].
-MIN_PIECE_M = 0.02
-
-
-# --- inputs ------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Asset:
-    """One asset of the database: its AI2-THOR type and box size (Unity x, y, z) [m]."""
-
-    object_type: str
-    size_xyz: tuple[float, float, float]
-
-
-def bundled_asset_database_path() -> Path:
-    """``knowledge/procthor/asset-database.json.gz`` (Apache-2.0, see its README)."""
-    return knowledge_dir() / "procthor" / "asset-database.json.gz"
-
-
-@lru_cache(maxsize=4)
-def load_asset_database(path: str | None = None) -> Mapping[str, Asset]:
-    """assetId -> :class:`Asset` from ProcTHOR's ``asset-database.json(.gz)``
-    (``{objectType: [{assetId, boundingBox: {x, y, z}, ...}, ...]}``)."""
-    where = Path(path) if path is not None else bundled_asset_database_path()
-    try:
-        with gzip.open(where, "rt") if where.suffix == ".gz" else where.open() as handle:
-            raw = json.load(handle)
-        assets = {}
-        for object_type, entries in raw.items():
-            for entry in entries:
-                box = entry["boundingBox"]
-                assets[str(entry["assetId"])] = Asset(
-                    str(object_type), (float(box["x"]), float(box["y"]), float(box["z"]))
-                )
-    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise SceneError(f"{where}: not a ProcTHOR asset database: {exc}") from None
-    return assets
-
-
-@lru_cache(maxsize=1)
-def _class_tables() -> tuple[Mapping[str, str | None], Mapping[str, str]]:
-    classes = yaml.safe_load((knowledge_dir() / "procthor_classes.yaml").read_text())["classes"]
-    rooms = yaml.safe_load((knowledge_dir() / "procthor_rooms.yaml").read_text())["rooms"]
-    return dict(classes), dict(rooms)
-
-
-def read_houses(path: str | Path) -> Iterator[tuple[int, str]]:
-    """``(line number, text)`` of each house of a ``.json`` (one house, line 1) or a ``.jsonl``
-    / ``.jsonl.gz`` (one house a line; blank lines skipped). Numbers are 1-based."""
-    where = Path(path)
-    name = where.name.lower()
-    opener = gzip.open if name.endswith(".gz") else open
-    try:
-        with opener(where, "rt", encoding="utf-8") as handle:  # type: ignore[operator]
-            if name.endswith(".json") or name.endswith(".json.gz"):
-                yield 1, handle.read()
-                return
-            for number, line in enumerate(handle, start=1):
-                if line.strip():
-                    yield number, line
-    except (OSError, UnicodeDecodeError, EOFError) as exc:
-        raise SceneError(f"{where}: cannot read houses: {exc}") from None
-
-
-def parse_house(text: str, where: str) -> Mapping[str, Any]:
-    """The house object of one line (``where`` = ``FILE:LINE`` for messages)."""
-    try:
-        house = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SceneError(f"{where}: not JSON ({exc.msg} at column {exc.colno})") from None
-    if not isinstance(house, dict):
-        raise SceneError(f"{where}: a house must be a JSON object, got {type(house).__name__}")
-    return house
 
 
 # --- results -----------------------------------------------------------------------------------
@@ -205,180 +140,6 @@ class ProcthorImport:
     def n_placements(self) -> int:
         """Target instances plus small objects with a support (every placement of the home)."""
         return len(self.scene.targets()) + len(self.scene.small_objects)
-
-
-# --- geometry ----------------------------------------------------------------------------------
-def _xz(point: Any, where: str) -> NDArray[np.float64]:
-    try:
-        xy = np.array([float(point["x"]), float(point["z"])])
-    except (KeyError, TypeError, ValueError):
-        raise SceneError(f"{where}: expected a point {{x, y, z}}, got {point!r}") from None
-    if not np.all(np.isfinite(xy)):
-        raise SceneError(f"{where}: non-finite coordinates {point!r}")
-    return xy
-
-
-def _object_box(entry: Mapping[str, Any], asset: Asset) -> Box | None:
-    """The object's box in our frame, or None when its position or rotation is not finite."""
-    try:
-        p = entry["position"]
-        center = np.array([float(p["x"]), float(p["z"]), float(p["y"])])
-        angle = float(entry.get("rotation", {}).get("y", 0.0))
-    except (KeyError, TypeError, ValueError, AttributeError):
-        return None
-    if not (np.all(np.isfinite(center)) and math.isfinite(angle)):
-        return None
-    sx, sy, sz = asset.size_xyz
-    yaw = math.remainder(-math.radians(angle), 2 * math.pi)
-    if abs(math.remainder(yaw, math.pi / 2)) < 1e-6:  # quarter turns: an axis-aligned box
-        quarter = round(yaw / (math.pi / 2)) % 2
-        size = (sz, sx, sy) if quarter else (sx, sz, sy)
-        return Box(center=center, size=np.array(size))
-    return Box(center=center, size=np.array([sx, sz, sy]), yaw=yaw)
-
-
-@dataclass
-class _Wall:
-    """One wall segment from ``a`` to ``b`` [m], with the holes cut into it (along, from ``a``)."""
-
-    a: NDArray[np.float64]
-    b: NDArray[np.float64]
-    height: float
-    doors: list[tuple[float, float, float]] = field(default_factory=list)  # (t0, t1, top)
-    windows: list[tuple[float, float, float, float]] = field(default_factory=list)
-
-    @property
-    def length(self) -> float:
-        return float(np.linalg.norm(self.b - self.a))
-
-    def boxes(self, wall_id: str) -> list[Obstacle]:
-        """The wall as boxes: full-height pieces between holes, lintels, sills."""
-        cuts = sorted([(t0, t1) for t0, t1, _ in self.doors] + [(w[0], w[1]) for w in self.windows])
-        pieces: list[tuple[float, float, float, float]] = []  # (t0, t1, z0, z1)
-        t = 0.0
-        for t0, t1 in cuts:
-            if t0 > t:
-                pieces.append((t, t0, 0.0, self.height))
-            t = max(t, t1)
-        if self.length > t:
-            pieces.append((t, self.length, 0.0, self.height))
-        for t0, t1, top in self.doors:
-            if top < self.height:
-                pieces.append((t0, t1, top, self.height))
-        for t0, t1, sill, top in self.windows:
-            if sill > 0.0:
-                pieces.append((t0, t1, 0.0, sill))
-            if top < self.height:
-                pieces.append((t0, t1, top, self.height))
-        direction = (self.b - self.a) / max(self.length, 1e-9)
-        yaw = math.atan2(direction[1], direction[0])
-        out = []
-        for k, (t0, t1, z0, z1) in enumerate(pieces):
-            full = t0 <= 0.0 and t1 >= self.length  # whole length: reach into the corners
-            lo = t0 - (WALL_THICKNESS_M / 2 if t0 <= 0.0 else 0.0)
-            hi = t1 + (WALL_THICKNESS_M / 2 if t1 >= self.length else 0.0)
-            if hi - lo < MIN_PIECE_M or z1 - z0 < MIN_PIECE_M:
-                continue
-            mid = self.a + direction * (lo + hi) / 2
-            along, across = hi - lo, WALL_THICKNESS_M
-            if abs(direction[0]) < 1e-9 or abs(direction[1]) < 1e-9:  # axis-aligned
-                size = (along, across) if abs(direction[0]) > 0.5 else (across, along)
-                box = Box(np.array([mid[0], mid[1], (z0 + z1) / 2]), np.array([*size, z1 - z0]))
-            else:
-                box = Box(
-                    np.array([mid[0], mid[1], (z0 + z1) / 2]),
-                    np.array([along, across, z1 - z0]),
-                    yaw=yaw,
-                )
-            out.append(Obstacle(id=wall_id if full else f"{wall_id}_{k}", box=box, kind="wall"))
-        return out
-
-
-def _segment_key(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[float, ...]:
-    ends = sorted([tuple(np.round(a, 3)), tuple(np.round(b, 3))])
-    return (*ends[0], *ends[1])
-
-
-def _read_walls(
-    house: Mapping[str, Any], where: str
-) -> tuple[
-    dict[tuple[float, ...], _Wall], dict[str, tuple[tuple[float, ...], NDArray[np.float64]]]
-]:
-    """Distinct wall segments, and each wall id -> (segment key, its polygon's first point)."""
-    segments: dict[tuple[float, ...], _Wall] = {}
-    by_id: dict[str, tuple[tuple[float, ...], NDArray[np.float64]]] = {}
-    for i, wall in enumerate(_list(house, "walls", where)):
-        field_ = f"{where}: walls[{i}]"
-        try:
-            polygon = wall["polygon"]
-            wid = str(wall["id"])
-            heights = [float(p["y"]) for p in polygon]
-        except (KeyError, TypeError, ValueError):
-            raise SceneError(f"{field_}: expected an id and a polygon of points") from None
-        points = [_xz(p, f"{field_}.polygon") for p in polygon]
-        distinct: list[NDArray[np.float64]] = []
-        for p in points:
-            if not any(np.allclose(p, q, atol=1e-4) for q in distinct):
-                distinct.append(p)
-        if len(distinct) != 2 or not np.all(np.isfinite(heights)):
-            raise SceneError(
-                f"{field_}.polygon: a wall is a vertical rectangle over two floor points"
-            )
-        a, b = distinct
-        key = _segment_key(a, b)
-        if key not in segments:
-            start, end = (a, b) if tuple(np.round(a, 3)) <= tuple(np.round(b, 3)) else (b, a)
-            segments[key] = _Wall(start, end, min(max(heights), WALL_HEIGHT_M))
-        by_id[wid] = (key, points[0])
-    return segments, by_id
-
-
-def _cut_holes(
-    house: Mapping[str, Any],
-    where: str,
-    segments: dict[tuple[float, ...], _Wall],
-    by_id: Mapping[str, tuple[tuple[float, ...], NDArray[np.float64]]],
-) -> None:
-    """Cut each door's and window's hole into its wall (``holePolygon``: x along the wall from
-    the wall polygon's first point, y up from the floor)."""
-    for kind in ("doors", "windows"):
-        for i, hole in enumerate(_list(house, kind, where)):
-            field_ = f"{where}: {kind}[{i}]"
-            try:
-                wall_id = str(hole["wall0"])
-                corners = hole["holePolygon"]
-                xs = sorted(float(c["x"]) for c in corners)
-                ys = sorted(float(c["y"]) for c in corners)
-                walls = (str(hole["wall0"]), str(hole.get("wall1", "")))
-            except (KeyError, TypeError, ValueError):
-                raise SceneError(
-                    f"{field_}: expected wall0 and a holePolygon of two corners"
-                ) from None
-            if wall_id not in by_id:
-                raise SceneError(f"{field_}.wall0: no wall {wall_id!r}")
-            if not np.all(np.isfinite(xs + ys)):
-                raise SceneError(f"{field_}.holePolygon: non-finite coordinates")
-            key, first = by_id[wall_id]
-            wall = segments[key]
-            t0, t1 = xs[0], xs[-1]
-            if not np.allclose(first, wall.a, atol=1e-3):  # measured from the other end
-                t0, t1 = wall.length - t1, wall.length - t0
-            t0, t1 = max(t0, 0.0), min(t1, wall.length)
-            if t1 <= t0:
-                continue
-            if kind == "doors":
-                if any("exterior" in w for w in walls):
-                    continue  # to the outside: shut
-                wall.doors.append((t0, t1, ys[-1]))
-            else:
-                wall.windows.append((t0, t1, max(ys[0], 0.0), ys[-1]))
-
-
-def _list(house: Mapping[str, Any], key: str, where: str) -> Sequence[Any]:
-    value = house.get(key, [])
-    if not isinstance(value, list):
-        raise SceneError(f"{where}: {key}: expected a list, got {type(value).__name__}")
-    return value
 
 
 # --- the import --------------------------------------------------------------------------------
@@ -418,12 +179,12 @@ def import_procthor(
     """
     vocab = vocabulary or load_vocabulary()
     assets = assets if assets is not None else load_asset_database()
-    class_map, room_map = _class_tables()
+    class_map, room_map = class_tables()
     target_classes = [vocab.canonical(t) for t in (targets or DEFAULT_TARGETS)]
     sensor, robot = sensor or SensorConfig(), robot or RobotConfig(radius_m=ROBOT_RADIUS_M)
     skipped: Counter[str] = Counter()
 
-    rooms_raw = _list(house, "rooms", where)
+    rooms_raw = list_field(house, "rooms", where)
     if not rooms_raw:
         raise SceneError(f"{where}: rooms: the house has no rooms")
     room_ids: set[str] = {c.replace(" ", "_") for c in target_classes}  # rooms differ from those
@@ -438,7 +199,10 @@ def import_procthor(
                 f"(known: {', '.join(sorted(room_map))})"
             )
         polygon = np.array(
-            [_xz(p, f"{field_}.floorPolygon") for p in _list(entry, "floorPolygon", field_)]
+            [
+                floor_point(p, f"{field_}.floorPolygon")
+                for p in list_field(entry, "floorPolygon", field_)
+            ]
         )
         if len(polygon) < 3:
             raise SceneError(f"{field_}.floorPolygon: needs at least 3 points")
@@ -452,15 +216,15 @@ def import_procthor(
         everything.max(axis=0) + BOUNDS_MARGIN_M,
     )
 
-    segments, wall_ids = _read_walls(house, where)
-    _cut_holes(house, where, segments, wall_ids)
+    segments, wall_ids = read_walls(house, where)
+    cut_holes(house, where, segments, wall_ids)
     obstacles = [o for k, wall in enumerate(segments.values()) for o in wall.boxes(f"wall_{k}")]
     used |= {r.id for r in rooms} | {o.id for o in obstacles}
 
     landmarks: list[SceneObject] = []
     support_of: dict[str, str] = {}  # ProcTHOR object id -> the scene id it became
     children: list[tuple[Mapping[str, Any], str | None, Box | None]] = []
-    for i, entry in enumerate(_list(house, "objects", where)):
+    for i, entry in enumerate(list_field(house, "objects", where)):
         built = _furniture(entry, assets, class_map, vocab, skipped, used)
         if isinstance(built, SceneObject) and built.class_name in LOWERED_CLASSES:
             built = replace(built, box=_lowered(built.box, entry.get("children") or [], assets))
@@ -485,7 +249,7 @@ def import_procthor(
         if asset is None:
             skipped["unknown assetId"] += 1
             continue
-        box = _object_box(child, asset)
+        box = object_box(child, asset)
         if box is None:
             skipped["non-finite position"] += 1
             continue
@@ -505,7 +269,9 @@ def import_procthor(
             continue
         if parent_id is not None and support is None:  # above its parent's top: a record only
             skipped["kept as a small object: not resting on its parent's box"] += 1
-            small.append(SmallObject(cls, box.center - np.array([0.0, 0.0, box.size[2] / 2]), parent_id))
+            small.append(
+                SmallObject(cls, box.center - np.array([0.0, 0.0, box.size[2] / 2]), parent_id)
+            )
             continue
         if cls in instances:
             obj = SceneObject(
@@ -582,14 +348,16 @@ def _lowered(box: Box, children: Sequence[Any], assets: Mapping[str, Asset]) -> 
     rests = []
     for child in children:
         asset = assets.get(str(child.get("assetId"))) if isinstance(child, dict) else None
-        child_box = _object_box(child, asset) if asset is not None else None
+        child_box = object_box(child, asset) if asset is not None else None
         if child_box is not None and box.z_min + 0.1 < child_box.z_min < box.z_max - 0.05:
             rests.append(child_box.z_min)
     if not rests:
         return box
     top = min(rests)
     center = np.array([box.center[0], box.center[1], (box.z_min + top) / 2])
-    return Box(center=center, size=np.array([box.size[0], box.size[1], top - box.z_min]), yaw=box.yaw)
+    return Box(
+        center=center, size=np.array([box.size[0], box.size[1], top - box.z_min]), yaw=box.yaw
+    )
 
 
 def _furniture(
@@ -605,7 +373,7 @@ def _furniture(
     if asset is None:
         skipped["unknown assetId"] += 1
         return None
-    box = _object_box(entry, asset)
+    box = object_box(entry, asset)
     if box is None:
         skipped["non-finite position"] += 1
         return None
@@ -636,7 +404,7 @@ def _start_pose(scene: Scene, house: Mapping[str, Any]) -> tuple[tuple[float, fl
     origin: NDArray[np.float64] | None = None
     if isinstance(agent, dict):
         try:
-            origin = _xz(agent["position"], "metadata.agent.position")
+            origin = floor_point(agent["position"], "metadata.agent.position")
             yaw = math.remainder(
                 math.pi / 2 - math.radians(float(agent["rotation"]["y"])), 2 * math.pi
             )
