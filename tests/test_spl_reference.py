@@ -54,3 +54,30 @@ def test_reference_from_another_start_uses_that_start(apartment) -> None:
     assert moved.oracle_m[1] == pytest.approx(0.0, abs=0.06) and moved.spl[1] == pytest.approx(1.0)
     want = placement_reference(replace(scene, start_pose=(*beside, 0.0)), world, "coffee machine")
     assert moved.oracle_m == pytest.approx(want.oracle_m) and moved.spl == pytest.approx(want.spl)
+
+
+def test_reference_stops_and_time_follow_the_time_model(apartment) -> None:
+    """Expected looks and time: seen from the start is one look and 10 s; the first placement
+    of the best order is seen at the second stop (one drive), the second after it or at it, and
+    each time is path / 1 m/s + looks x 10 s."""
+    import dataclasses
+
+    from slim_fg.benchmark.spl_reference import detecting_cells
+
+    scene, world = apartment
+    ref = placement_reference(scene, world, "coffee machine")
+    first, second = ref.order
+    assert ref.stops[first] == 2 and ref.stops[second] in (2, 3)
+    for path, looks, time in zip(ref.path_m, ref.stops, ref.time_s, strict=True):
+        assert time == pytest.approx(path / scene.robot.max_speed_mps + looks * scene.robot.observation_time_s)
+    assert ref.mean_stops == pytest.approx(np.mean(ref.stops))
+    assert ref.mean_time_s == pytest.approx(np.mean(ref.time_s))
+    target = resolve_target(scene, "coffee machine")
+    cells = [detecting_cells(scene, world, target.id, k) for k in range(len(target.placements))]
+    free_xy = world.navigation.cell_center(np.argwhere(world.navigation.free))
+    beside = free_xy[np.flatnonzero(cells[1])[0]]
+    moved = placement_reference(scene, world, "coffee machine", start_xy=beside, cells=cells)
+    assert moved.stops[1] == 1 and moved.time_s[1] == pytest.approx(10.0)
+    slow = dataclasses.replace(scene, robot=dataclasses.replace(scene.robot, max_speed_mps=0.5))
+    halved = placement_reference(slow, world, "coffee machine")
+    assert halved.time_s[first] == pytest.approx(2 * ref.path_m[first] + 10.0 * ref.stops[first])

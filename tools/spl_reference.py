@@ -8,7 +8,10 @@ An upper reference for the benchmark's SPL: a searcher told the set of a target'
 
 With ``--start-random`` the reference of the benchmark's ``--variant start-random`` trials: per
 trial ``k`` of ``--seed``, the oracle starts where that trial's robot starts and the target stands
-at placement ``k mod n``; printed is the mean SPL over the trials.
+at placement ``k mod n``; printed is the mean SPL over the trials. Every row also gives the
+expected stops (looks) and search time [s] under the benchmark's time model (drive at the
+robot's speed, one look per stop, turning not counted). Several instances of a class (an
+imported ProcTHOR house) are one stop set: the nearest counts.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from slim_fg.benchmark.config import episode_seed, scene_label
 from slim_fg.benchmark.plan import scene_placements
-from slim_fg.benchmark.spl_reference import detecting_cells, placement_reference
+from slim_fg.benchmark.spl_reference import placement_reference, reference_cells
 from slim_fg.search.episode import load_world, resolve_target, trial_start_pose
 
 
@@ -38,26 +41,32 @@ def main(argv: list[str] | None = None) -> int:
     scene, world = load_world(args.scene)
     if args.start_random:
         label = scene_label(args.scene)
-        print(f"{'target':16} {'placements':>10} {'trials':>6} {'expected SPL':>12}  (random starts, seed {args.seed})")
+        print(f"{'target':16} {'placements':>10} {'trials':>6} {'expected SPL':>12} "
+              f"{'stops':>6} {'time [s]':>9}  (random starts, seed {args.seed})")
         for target in args.targets:
             obj = resolve_target(scene, target)
-            cells = [detecting_cells(scene, world, obj.id, k) for k in range(len(obj.placements))]
+            cells = reference_cells(scene, world, obj)  # several instances: one stop set
             own = scene_placements(args.scene, target)  # the placements trials cycle through
-            spl = []
+            spl, stops, time = [], [], []
             for trial in range(args.trials):  # the benchmark's seeds and placements
                 seed = episode_seed(args.seed, label, target, trial)
                 start = np.asarray(trial_start_pose(scene, world, seed)[:2])
                 ref = placement_reference(scene, world, target, start_xy=start, cells=cells)
-                spl.append(ref.spl[own[trial % len(own)]])
-            print(f"{obj.class_name:16} {len(cells):>10} {args.trials:>6} {float(np.mean(spl)):>12.3f}")
+                k = own[trial % len(own)] if len(cells) > 1 else 0
+                spl.append(ref.spl[k])
+                stops.append(ref.stops[k])
+                time.append(ref.time_s[k])
+            print(f"{obj.class_name:16} {len(cells):>10} {args.trials:>6} {float(np.mean(spl)):>12.3f} "
+                  f"{float(np.mean(stops)):>6.2f} {float(np.mean(time)):>9.1f}")
         return 0
     print(f"{'target':16} {'placements':>10} {'oracle [m]':>22} {'best order':>10} "
-          f"{'path to each [m]':>22} {'expected SPL':>12}")
+          f"{'path to each [m]':>22} {'expected SPL':>12} {'stops':>6} {'time [s]':>9}")
     for target in args.targets:
         ref = placement_reference(scene, world, target)
         fmt = lambda xs: " / ".join(f"{x:.2f}" for x in xs)  # noqa: E731
         print(f"{ref.target:16} {len(ref.oracle_m):>10} {fmt(ref.oracle_m):>22} "
-              f"{'-'.join(map(str, ref.order)):>10} {fmt(ref.path_m):>22} {ref.mean_spl:>12.3f}")
+              f"{'-'.join(map(str, ref.order)):>10} {fmt(ref.path_m):>22} {ref.mean_spl:>12.3f} "
+              f"{ref.mean_stops:>6.2f} {ref.mean_time_s:>9.1f}")
     return 0
 
 
