@@ -32,7 +32,9 @@ def houses() -> list[dict]:
 
 @pytest.fixture(scope="module")
 def imported():
-    return [import_procthor(h, where=f"houses:{k + 1}", name=f"h{k}") for k, h in enumerate(houses())]
+    return [
+        import_procthor(h, where=f"houses:{k + 1}", name=f"h{k}") for k, h in enumerate(houses())
+    ]
 
 
 def test_rooms_walls_and_validation(imported):
@@ -42,7 +44,9 @@ def test_rooms_walls_and_validation(imported):
         scene = result.scene
         mapping = {"Kitchen": "kitchen", "LivingRoom": "living room", "Bedroom": "bedroom",
                    "Bathroom": "bathroom"}  # fmt: skip
-        assert [r.class_name for r in scene.rooms] == [mapping[r["roomType"]] for r in house["rooms"]]
+        assert [r.class_name for r in scene.rooms] == [
+            mapping[r["roomType"]] for r in house["rooms"]
+        ]
         for room, entry in zip(scene.rooms, house["rooms"], strict=True):
             xz = [[p["x"], p["z"]] for p in entry["floorPolygon"]]
             assert np.allclose(room.polygon, xz)
@@ -70,7 +74,9 @@ def test_furniture_boxes_are_the_assets_posed_and_children_stand_on_their_parent
                 n_children += 1
                 over = parent.contains(np.array([[*box.center[:2], parent.center[2]]]), margin=0.01)
                 assert over[0], (entry["assetId"], child["assetId"])
-                assert parent.z_min - SUPPORT_TOLERANCE_M <= box.z_min <= parent.z_max + SETTLE_GAP_M
+                assert (
+                    parent.z_min - SUPPORT_TOLERANCE_M <= box.z_min <= parent.z_max + SETTLE_GAP_M
+                )
     assert n_children > 100 and n_rotated > 0
 
 
@@ -82,7 +88,9 @@ def test_a_rotated_box_matches_the_asset(imported):
     base = {"position": {"x": 1.0, "y": 0.4, "z": 2.0}}
     quarter = object_box({**base, "rotation": {"y": 90}}, asset)
     assert quarter is not None and quarter.yaw == 0.0
-    assert np.allclose(quarter.size, [1.0, 2.0, 0.8]) and np.allclose(quarter.center, [1.0, 2.0, 0.4])
+    assert np.allclose(quarter.size, [1.0, 2.0, 0.8]) and np.allclose(
+        quarter.center, [1.0, 2.0, 0.4]
+    )
     turned = object_box({**base, "rotation": {"y": 30}}, asset)
     assert turned is not None and turned.yaw == pytest.approx(-math.radians(30))
     assert np.allclose(turned.size, [2.0, 1.0, 0.8])
@@ -153,9 +161,12 @@ def test_start_pose_is_the_agent_where_it_fits(imported):
         agent = house["metadata"]["agent"]
         x, y, yaw = result.scene.start_pose
         if result.start_rule.startswith("the house's agent pose"):
-            assert (x, y) == pytest.approx((agent["position"]["x"], agent["position"]["z"]), abs=1e-3)
+            assert (x, y) == pytest.approx(
+                (agent["position"]["x"], agent["position"]["z"]), abs=1e-3
+            )
         assert yaw == pytest.approx(
-            math.remainder(math.pi / 2 - math.radians(agent["rotation"]["y"]), 2 * math.pi), abs=1e-3
+            math.remainder(math.pi / 2 - math.radians(agent["rotation"]["y"]), 2 * math.pi),
+            abs=1e-3,
         )
         assert result.start_rule in result.scene.description
 
@@ -200,12 +211,16 @@ def test_cli_one_house_bad_input_exits_2_naming_line_and_field(tmp_path, capsys)
     house["rooms"][0]["floorPolygon"][1]["x"] = float("nan")
     src = _houses_file(tmp_path, [good[0], json.dumps(house)])
     out = tmp_path / "one.yaml"
-    code = main(["scene", "import", str(src), "--format", "procthor", "--index", "1", "--out", str(out)])
+    code = main(
+        ["scene", "import", str(src), "--format", "procthor", "--index", "1", "--out", str(out)]
+    )
     err = capsys.readouterr().err
     assert code == 2 and not out.exists()
     assert f"{src}:2: rooms[0].floorPolygon: non-finite coordinates" in err
     assert err.count("\n") == 1
-    code = main(["scene", "import", str(src), "--format", "procthor", "--index", "7", "--out", str(out)])
+    code = main(
+        ["scene", "import", str(src), "--format", "procthor", "--index", "7", "--out", str(out)]
+    )
     assert code == 2 and "the file holds 2 houses" in capsys.readouterr().err
     code = main(["scene", "import", str(src), "--format", "procthor", "--out", str(out)])
     assert code == 2 and "give --index K or --all" in capsys.readouterr().err
@@ -241,14 +256,18 @@ def test_several_instances_are_searched_together_and_the_oracle_takes_the_neares
     from slim_fg.sim.detector import Detector
     from slim_fg.sim.sanity import nearest_detecting_path_m
 
-    result = import_procthor(houses()[0], where="houses:1", name="h0", placement_test=placement_reasons)
+    result = import_procthor(
+        houses()[0], where="houses:1", name="h0", placement_test=placement_reasons
+    )
     path = save_scene(result.scene, tmp_path / "h0.yaml")
     scene, world = load_world(path)
     cup = scene.target("cup")
     assert [o.id for o in target_instances(scene, cup)] == ["cup", "cup_2"]
     detector = Detector(scene, world.geometry)
     field = world.navigation.distances_from(np.asarray(scene.start_pose[:2]))
-    each = [nearest_detecting_path_m(detector, i, world.navigation, field) for i in ("cup", "cup_2")]
+    each = [
+        nearest_detecting_path_m(detector, i, world.navigation, field) for i in ("cup", "cup_2")
+    ]
     log = run_search(scene, world, "cup", "uds", None, seed=3, oracle=True)
     assert log.oracle_path_length_m == pytest.approx(min(each))
     assert log.success and log.found_object in ("cup", "cup_2")

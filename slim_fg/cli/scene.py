@@ -237,7 +237,9 @@ def _import_procthor(args: argparse.Namespace) -> int:
         if args.out_dir is None or args.out is not None or args.index is not None:
             raise SceneError("--all needs --out-dir DIR (and neither --out nor --index)")
         check_output_path(args.out_dir, "--out-dir", directory=True)
-        outcomes = import_house_file(args.source, out_dir=args.out_dir, jobs=args.jobs, targets=targets)
+        outcomes = import_house_file(
+            args.source, out_dir=args.out_dir, jobs=args.jobs, targets=targets
+        )
         lines = summary_lines(outcomes, args.out_dir)
         print(lines[0])
         for line in lines[1:]:

@@ -414,9 +414,15 @@ def _start_pose(scene: Scene, house: Mapping[str, Any]) -> tuple[tuple[float, fl
     if origin is None:
         biggest = max(scene.rooms, key=lambda r: r.area_m2)
         origin, yaw = biggest.centroid, 0.0
-        what = f"no agent pose in the file: the free cell nearest the centroid of {biggest.id}, the largest room"
+        what = (
+            "no agent pose in the file: the free cell nearest the centroid of "
+            f"{biggest.id}, the largest room"
+        )
     else:
-        what = "the free cell nearest the house's agent pose (metadata.agent; the robot's disk does not fit there)"
+        what = (
+            "the free cell nearest the house's agent pose (metadata.agent; the robot's disk "
+            "does not fit there)"
+        )
     ij = np.floor((origin - scene.bounds_min[:2]) / space.resolution).astype(int)
     if (
         np.all(ij >= 0)

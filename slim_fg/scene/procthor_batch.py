@@ -138,7 +138,8 @@ def import_house_file(
     if index is not None:
         if not 0 <= index < len(houses):
             raise SceneError(
-                f"{text}: --index {index}: the file holds {len(houses)} houses (0..{len(houses) - 1})"
+                f"{text}: --index {index}: the file holds {len(houses)} houses "
+                f"(0..{len(houses) - 1})"
             )
         line, body = houses[index]
         return [_import_one(text, index, line, body, str(out), targets)]

@@ -209,13 +209,16 @@ class Detector:
         result[index] = seen
         return result
 
-    def detectable_from(self, T_world_cameras: NDArray[np.float64], index: int) -> NDArray[np.bool_]:
+    def detectable_from(
+        self, T_world_cameras: NDArray[np.float64], index: int
+    ) -> NDArray[np.bool_]:
         """(n,) :meth:`detectable`'s answer for object ``index`` from each of n poses (n, 4, 4).
 
         The same tests pose by pose, with the rays of every pose in one open3d cast (rays are
         independent, so the answers equal :meth:`detectable`'s, bit for bit).
         """
-        poses = np.stack([_check_pose(T) for T in np.asarray(T_world_cameras, dtype=np.float64).reshape(-1, 4, 4)])
+        stacked = np.asarray(T_world_cameras, dtype=np.float64).reshape(-1, 4, 4)
+        poses = np.stack([_check_pose(T) for T in stacked])
         n, m = poses.shape[0], len(self.object_ids)
         samples = self.samples[index]  # (s, 3)
         s = samples.shape[0]
