@@ -226,6 +226,7 @@ def _import_procthor(args: argparse.Namespace) -> int:
     """``scene import --format procthor``: one house (.json, or --index K) or --all."""
     from slim_fg.io_utils import check_output_path
     from slim_fg.scene.procthor_batch import import_house_file, summary_lines
+    from slim_fg.sim.sanity import placement_reasons as test  # the ray-cast detector's
 
     targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else None
     if args.add_placements or args.keep_undetectable or args.name:
@@ -238,7 +239,7 @@ def _import_procthor(args: argparse.Namespace) -> int:
             raise SceneError("--all needs --out-dir DIR (and neither --out nor --index)")
         check_output_path(args.out_dir, "--out-dir", directory=True)
         outcomes = import_house_file(
-            args.source, out_dir=args.out_dir, jobs=args.jobs, targets=targets
+            args.source, out_dir=args.out_dir, jobs=args.jobs, targets=targets, placement_test=test
         )
         lines = summary_lines(outcomes, args.out_dir)
         print(lines[0])
@@ -252,7 +253,7 @@ def _import_procthor(args: argparse.Namespace) -> int:
     if multi and args.index is None:
         raise SceneError(f"{args.source}: a file of houses: give --index K or --all --out-dir DIR")
     (outcome,) = import_house_file(
-        args.source, out=args.out, index=args.index or 0, targets=targets
+        args.source, out=args.out, index=args.index or 0, targets=targets, placement_test=test
     )
     if outcome.error is not None:
         raise SceneError(outcome.error)

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from slim_fg.errors import SceneError
+from slim_fg.scene.importing import PlacementTest
 
 
 @dataclass(frozen=True)
@@ -77,12 +78,17 @@ def scene_header(source: str, index: int, result: object) -> str:
 
 
 def _import_one(
-    source: str, index: int, line: int, text: str, out: str, targets: Sequence[str] | None
+    source: str,
+    index: int,
+    line: int,
+    text: str,
+    out: str,
+    targets: Sequence[str] | None,
+    placement_test: PlacementTest | None,
 ) -> HouseOutcome:
     """Worker: parse, import, check and write one house (errors become the outcome's reason)."""
     from slim_fg.scene.procthor import import_procthor, parse_house
     from slim_fg.scene.scene_file import save_scene
-    from slim_fg.sim.sanity import placement_reasons
 
     where = f"{source}:{line}"
     try:
@@ -92,7 +98,7 @@ def _import_one(
             where=where,
             name=Path(out).stem,
             targets=targets,
-            placement_test=placement_reasons,
+            placement_test=placement_test,
         )
         save_scene(result.scene, out, header=scene_header(source, index, result))
     except SceneError as exc:
@@ -121,9 +127,14 @@ def import_house_file(
     index: int | None = None,
     jobs: int = 1,
     targets: Sequence[str] | None = None,
+    placement_test: PlacementTest | None = None,
 ) -> list[HouseOutcome]:
     """Import house ``index`` of ``source`` to ``out``, or (``index`` None) every house to
     ``out_dir/<stem>-<K>.yaml``, in ``jobs`` processes; outcomes in file order.
+
+    ``placement_test``: which target instances a reachable pose can detect (``slim-fg scene
+    import`` passes :func:`slim_fg.sim.sanity.placement_reasons`, a module-level function, so it
+    reaches the worker processes by name; the scene layer does not import the simulator).
 
     Raises
     ------
@@ -142,10 +153,10 @@ def import_house_file(
                 f"(0..{len(houses) - 1})"
             )
         line, body = houses[index]
-        return [_import_one(text, index, line, body, str(out), targets)]
+        return [_import_one(text, index, line, body, str(out), targets, placement_test)]
     assert out_dir is not None
     tasks = [
-        (text, k, line, body, str(Path(out_dir) / f"{stem}-{k}.yaml"), targets)
+        (text, k, line, body, str(Path(out_dir) / f"{stem}-{k}.yaml"), targets, placement_test)
         for k, (line, body) in enumerate(houses)
     ]
     if jobs <= 1 or len(tasks) <= 1:
