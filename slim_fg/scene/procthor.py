@@ -222,9 +222,8 @@ def import_procthor(
     used |= {r.id for r in rooms} | {o.id for o in obstacles}
 
     landmarks: list[SceneObject] = []
-    support_of: dict[str, str] = {}  # ProcTHOR object id -> the scene id it became
     children: list[tuple[Mapping[str, Any], str | None, Box | None]] = []
-    for i, entry in enumerate(list_field(house, "objects", where)):
+    for entry in list_field(house, "objects", where):
         built = _furniture(entry, assets, class_map, vocab, skipped, used)
         if isinstance(built, SceneObject) and built.class_name in LOWERED_CLASSES:
             built = replace(built, box=_lowered(built.box, entry.get("children") or [], assets))
@@ -236,7 +235,6 @@ def import_procthor(
             else:
                 landmarks.append(built)
             parent_id, parent_box = built.id, built.box
-            support_of[str(entry.get("id", i))] = built.id
         for child in entry.get("children", []) or []:
             children.append((child, parent_id, parent_box))
 

@@ -10,7 +10,6 @@ on the object's ``position``.
 
 from __future__ import annotations
 
-import gzip
 import json
 import math
 from collections.abc import Iterator, Mapping, Sequence
@@ -24,6 +23,7 @@ import yaml
 from numpy.typing import NDArray
 
 from slim_fg.errors import SceneError
+from slim_fg.io_utils import open_text
 from slim_fg.paths import knowledge_dir
 from slim_fg.scene.model import Box, Obstacle
 
@@ -53,7 +53,7 @@ def load_asset_database(path: str | None = None) -> Mapping[str, Asset]:
     (``{objectType: [{assetId, boundingBox: {x, y, z}, ...}, ...]}``)."""
     where = Path(path) if path is not None else bundled_asset_database_path()
     try:
-        with gzip.open(where, "rt") if where.suffix == ".gz" else where.open() as handle:
+        with open_text(where) as handle:  # gzip or not, by its first bytes
             raw = json.load(handle)
         assets = {}
         for object_type, entries in raw.items():
@@ -81,10 +81,9 @@ def read_houses(path: str | Path) -> Iterator[tuple[int, str]]:
     / ``.jsonl.gz`` (one house a line; blank lines skipped). Numbers are 1-based."""
     where = Path(path)
     name = where.name.lower()
-    opener = gzip.open if name.endswith(".gz") else open
     try:
-        with opener(where, "rt", encoding="utf-8") as handle:  # type: ignore[operator]
-            if name.endswith(".json") or name.endswith(".json.gz"):
+        with open_text(where) as handle:  # gzip or not, by its first bytes
+            if name.endswith((".json", ".json.gz")):
                 yield 1, handle.read()
                 return
             for number, line in enumerate(handle, start=1):
