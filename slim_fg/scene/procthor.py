@@ -98,8 +98,9 @@ from slim_fg.vocabulary import Vocabulary, load_vocabulary
 
 DEFAULT_TARGETS = ("cup", "laptop", "coffee machine")
 #: The robot's radius written into imported houses [m]: ProcTHOR furnishes its houses for
-#: AI2-THOR's agent, and between their furniture boxes a 0.3 m disk (the paper's Fetch) is shut
-#: out of some room in 72 of the 150 shared houses; a 0.2 m disk in 55 (docs/world.md).
+#: AI2-THOR's agent, and between their furniture boxes a 0.3 m disk (the paper's Fetch) cannot
+#: reach 96 of the 701 rooms of the 120 probe houses (54 houses), a 0.2 m disk 72 (45 houses)
+#: (maps/README.md; measured on the probe houses only).
 ROBOT_RADIUS_M = 0.2
 #: Margin of the scene bounds around the rooms [m].
 BOUNDS_MARGIN_M = 0.2
@@ -110,7 +111,9 @@ MIN_OBSTACLE_AREA_M2 = 0.04
 #: physics lets them settle): a child at most this far above its parent's box is put down on it
 #: [m]. Measured on the probe houses: 0.05-0.06 m.
 SETTLE_GAP_M = 0.1
-#: Classes whose asset box is cut down to where their children lie (:func:`_lowered`).
+#: Classes whose asset box is cut down to where their children lie (:func:`_lowered`). On the
+#: probe houses this keeps 341 target instances detectable instead of 296 (without it, 33 are
+#: "inside bed" and 15 "inside sofa").
 LOWERED_CLASSES = ("bed", "sofa")
 
 
